@@ -1,0 +1,7 @@
+//! The powered trailer as FMI 2.0 co-simulation units.
+//!
+//! * [`physics`] — the equations of `physics.md`, knowing nothing of FMI;
+//! * [`fmi2`] — the generic FMI 2.0 co-simulation export layer, knowing nothing of physics;
+//! * [`models`] — one variable table per FMU binding a physics model to the layer.
+
+pub mod physics;

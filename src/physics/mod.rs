@@ -1,0 +1,63 @@
+//! Physics of the powered trailer (`physics.md` of the design): plain Rust, no FMI.
+//!
+//! Every model follows one shape so that its variable table can bind it:
+//! `*Params` (Default = the design's defaults, `validate()`), `*Inputs`, `*State`
+//! (`initial(&params)`), `*Outputs`, a pure `step(&params, &state, &inputs, h)` that
+//! returns the next state or an error (the caller's state is untouched) and
+//! `outputs(&params, &state, &inputs)`.
+
+use std::fmt;
+
+/// A parameter value that is physically impossible, named as the variable table names it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    pub name: &'static str,
+    pub reason: String,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "parameter {} {}", self.name, self.reason)
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// A step whose result is not finite; `what` names the first offending quantity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonFinite {
+    pub what: &'static str,
+}
+
+impl fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the step would make {} non-finite", self.what)
+    }
+}
+
+impl std::error::Error for NonFinite {}
+
+/// Checks `cond(value)` and names the parameter when it fails.
+pub fn require(name: &'static str, value: f64, ok: bool, what: &str) -> Result<(), ParamError> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(ParamError { name, reason: format!("= {value} is invalid: must be {what}") })
+    }
+}
+
+/// Checks that every `(name, value)` pair is finite.
+pub fn finite(values: &[(&'static str, f64)]) -> Result<(), NonFinite> {
+    match values.iter().find(|(_, v)| !v.is_finite()) {
+        Some((what, _)) => Err(NonFinite { what }),
+        None => Ok(()),
+    }
+}
+
+pub const G: f64 = 9.81;
+
+pub mod car;
+pub mod hitch;
+pub mod motor;
+pub mod solver;
+pub mod trailer;

@@ -4,4 +4,6 @@
 //! * [`fmi2`] — the generic FMI 2.0 co-simulation export layer, knowing nothing of physics;
 //! * [`models`] — one variable table per FMU binding a physics model to the layer.
 
+pub mod fmi2;
+pub mod models;
 pub mod physics;

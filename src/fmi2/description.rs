@@ -1,0 +1,373 @@
+//! `modelDescription.xml` from a model's [`ModelInfo`] and [`Table`], through our own serde
+//! structs and quick-xml. The start values are read from `M::new()` through the table's
+//! getters, so the physics defaults are the only place a default is written down.
+
+use serde::Serialize;
+
+use super::logger::CATEGORIES;
+use super::model::Model;
+use super::table::{Kind, Meta, Table};
+use super::units;
+
+/// The name of the angle type: Reals in rad are declared of this type, shown in deg.
+pub const ANGLE_TYPE: &str = "Angle";
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct Fmi2ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: &'static str,
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: String,
+    #[serde(rename = "@variableNamingConvention")]
+    naming: &'static str,
+    #[serde(rename = "@numberOfEventIndicators")]
+    event_indicators: u32,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation,
+    #[serde(rename = "UnitDefinitions")]
+    units: UnitDefinitions,
+    #[serde(rename = "TypeDefinitions")]
+    types: TypeDefinitions,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperiment,
+    #[serde(rename = "ModelVariables")]
+    variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+    #[serde(rename = "@canInterpolateInputs")]
+    interpolate_inputs: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_output_derivative_order: u32,
+    #[serde(rename = "@canRunAsynchronuously")]
+    asynchronous: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    own_allocator: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    directional_derivative: bool,
+}
+
+#[derive(Serialize)]
+struct UnitDefinitions {
+    #[serde(rename = "Unit")]
+    units: Vec<Unit>,
+}
+
+#[derive(Serialize)]
+struct Unit {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base: BaseUnit,
+    #[serde(rename = "DisplayUnit", skip_serializing_if = "Option::is_none")]
+    display: Option<DisplayUnit>,
+}
+
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
+    kg: i8,
+    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
+    m: i8,
+    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
+    s: i8,
+    #[serde(rename = "@A", skip_serializing_if = "is_zero")]
+    a: i8,
+    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
+    rad: i8,
+}
+
+fn is_zero(v: &i8) -> bool {
+    *v == 0
+}
+
+#[derive(Serialize)]
+struct DisplayUnit {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@factor")]
+    factor: f64,
+}
+
+#[derive(Serialize)]
+struct TypeDefinitions {
+    #[serde(rename = "SimpleType")]
+    types: Vec<SimpleType>,
+}
+
+#[derive(Serialize)]
+struct SimpleType {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "Real")]
+    real: RealType,
+}
+
+#[derive(Serialize)]
+struct RealType {
+    #[serde(rename = "@quantity")]
+    quantity: &'static str,
+    #[serde(rename = "@unit")]
+    unit: &'static str,
+    #[serde(rename = "@displayUnit")]
+    display_unit: &'static str,
+}
+
+#[derive(Serialize)]
+struct LogCategories {
+    #[serde(rename = "Category")]
+    categories: Vec<Category>,
+}
+
+#[derive(Serialize)]
+struct Category {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@startTime")]
+    start: f64,
+    #[serde(rename = "@stopTime")]
+    stop: f64,
+    #[serde(rename = "@stepSize")]
+    step: f64,
+}
+
+#[derive(Serialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable")]
+    variables: Vec<ScalarVariable>,
+}
+
+#[derive(Serialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@valueReference")]
+    vr: u32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "$value")]
+    element: TypeElement,
+}
+
+#[derive(Serialize)]
+enum TypeElement {
+    Real {
+        #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none")]
+        declared_type: Option<&'static str>,
+        #[serde(rename = "@unit")]
+        unit: &'static str,
+        #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+        min: Option<f64>,
+        #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+        max: Option<f64>,
+        #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+        start: Option<f64>,
+    },
+    Integer {
+        #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+        min: Option<i32>,
+        #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+        max: Option<i32>,
+        #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+        start: Option<i32>,
+    },
+    Boolean {
+        #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+        start: Option<bool>,
+    },
+}
+
+#[derive(Serialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs")]
+    outputs: Unknowns,
+    #[serde(rename = "InitialUnknowns")]
+    initial_unknowns: Unknowns,
+}
+
+#[derive(Serialize)]
+struct Unknowns {
+    #[serde(rename = "Unknown")]
+    unknowns: Vec<Unknown>,
+}
+
+#[derive(Serialize)]
+struct Unknown {
+    #[serde(rename = "@index")]
+    index: usize,
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+}
+
+/// Builds the description. `guid` is a placeholder while the GUID itself is computed.
+fn build<M: Model>(guid: String) -> Fmi2ModelDescription {
+    let info = M::info();
+    let table = M::table();
+    table.check().unwrap_or_else(|e| panic!("variable table of {}: {e}", info.model_identifier));
+    let defaults = M::new();
+    let start = |kind: Kind| kind.has_start();
+
+    let mut variables = Vec::new();
+    let row = |m: &Meta, real: bool, element| ScalarVariable {
+        name: m.name,
+        vr: m.vr,
+        description: m.description,
+        causality: m.kind.causality(),
+        variability: m.kind.variability(real),
+        initial: m.kind.initial(),
+        element,
+    };
+    for v in table.reals {
+        variables.push(row(&v.meta, true, TypeElement::Real {
+            declared_type: (v.unit == "rad").then_some(ANGLE_TYPE),
+            unit: v.unit,
+            min: v.min,
+            max: v.max,
+            start: start(v.meta.kind).then(|| (v.get)(&defaults)),
+        }));
+    }
+    for v in table.integers {
+        variables.push(row(&v.meta, false, TypeElement::Integer {
+            min: v.min,
+            max: v.max,
+            start: start(v.meta.kind).then(|| (v.get)(&defaults)),
+        }));
+    }
+    for v in table.booleans {
+        variables.push(row(&v.meta, false, TypeElement::Boolean { start: start(v.meta.kind).then(|| (v.get)(&defaults)) }));
+    }
+
+    let used: Vec<&str> = table.reals.iter().map(|v| v.unit).collect();
+    let units = units::UNITS
+        .iter()
+        .filter(|(name, _, _)| used.contains(name) || *name == "rad")
+        .map(|&(name, b, display)| Unit {
+            name,
+            base: BaseUnit { kg: b.kg, m: b.m, s: b.s, a: b.a, rad: b.rad },
+            display: display.map(|(name, factor)| DisplayUnit { name, factor }),
+        })
+        .collect();
+
+    Fmi2ModelDescription {
+        fmi_version: "2.0",
+        model_name: info.model_name,
+        guid,
+        description: info.description,
+        generation_tool: format!("powered-trailer {}", env!("CARGO_PKG_VERSION")),
+        naming: "structured",
+        event_indicators: 0,
+        co_simulation: CoSimulation {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            variable_step: true,
+            interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            asynchronous: false,
+            once_per_process: false,
+            own_allocator: true,
+            fmu_state: true,
+            serialize: true,
+            directional_derivative: false,
+        },
+        units: UnitDefinitions { units },
+        types: TypeDefinitions {
+            types: vec![SimpleType {
+                name: ANGLE_TYPE,
+                description: "Plane angle, computed in rad, shown in deg",
+                real: RealType { quantity: "Angle", unit: "rad", display_unit: "deg" },
+            }],
+        },
+        log_categories: LogCategories {
+            categories: CATEGORIES.iter().map(|&(name, description)| Category { name, description }).collect(),
+        },
+        default_experiment: DefaultExperiment { start: 0.0, stop: info.default_stop_time, step: info.default_step },
+        variables: ModelVariables { variables },
+        structure: model_structure(table),
+    }
+}
+
+/// Outputs with their true direct feed-through, and the initial unknowns (every output:
+/// all are initial="calculated"; no `dependencies` there, i.e. they may depend on every
+/// parameter and input, which is the truth at initialisation).
+fn model_structure<M>(table: &Table<M>) -> ModelStructure {
+    let outputs: Vec<(usize, &Meta)> =
+        table.metas().enumerate().filter(|(_, m)| m.kind.is_output()).map(|(i, m)| (i + 1, m)).collect();
+    let index = |name: &str| table.index_of(name).expect("checked by Table::check");
+    ModelStructure {
+        outputs: Unknowns {
+            unknowns: outputs
+                .iter()
+                .map(|&(i, m)| {
+                    let mut deps: Vec<usize> = m.depends_on.iter().map(|d| index(d)).collect();
+                    deps.sort_unstable();
+                    Unknown {
+                        index: i,
+                        dependencies: Some(deps.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(" ")),
+                    }
+                })
+                .collect(),
+        },
+        initial_unknowns: Unknowns {
+            unknowns: outputs.iter().map(|&(index, _)| Unknown { index, dependencies: None }).collect(),
+        },
+    }
+}
+
+fn render(desc: &Fmi2ModelDescription) -> String {
+    let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let mut ser = quick_xml::se::Serializer::new(&mut xml);
+    ser.indent(' ', 2);
+    desc.serialize(ser).expect("the description serialises");
+    xml.push('\n');
+    xml
+}
+
+/// The GUID: a name-based UUID of the description rendered with a fixed placeholder, so
+/// any change to the interface, a default or a unit gives a new GUID, and nothing else does.
+pub fn guid<M: Model>() -> String {
+    let content = render(&build::<M>(String::new()));
+    format!("{{{}}}", uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_OID, content.as_bytes()))
+}
+
+/// The complete `modelDescription.xml`.
+pub fn model_description_xml<M: Model>() -> String {
+    render(&build::<M>(guid::<M>()))
+}

@@ -1,0 +1,291 @@
+//! One FMU instance: the state machine's state, time, the model, and every operation of the
+//! API as a safe method. Each method either succeeds or returns a [`Fail`] and leaves the
+//! instance exactly as it was (validate everything first, then commit).
+
+use serde::{Deserialize, Serialize};
+
+use super::ffi::Status;
+use super::logger::Logger;
+use super::model::Model;
+use super::states::State;
+use super::table::Meta;
+
+/// Why a call was refused, with the status to return. The ABI wrapper logs it, prefixed by
+/// the function name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fail {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Fail {
+    pub fn error(message: impl Into<String>) -> Self {
+        Fail { status: Status::Error, message: message.into() }
+    }
+}
+
+pub type Outcome = Result<Status, Fail>;
+
+/// Everything an FMU state holds: restoring it restores the instance.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct Core<M: Model> {
+    pub state: State,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub model: M,
+}
+
+impl<M: Model> Core<M> {
+    pub fn fresh() -> Self {
+        Core { state: State::Instantiated, time: 0.0, start_time: 0.0, stop_time: None, tolerance: None, model: M::new() }
+    }
+}
+
+pub struct Instance<M: Model> {
+    pub log: Logger,
+    pub guid: &'static str,
+    pub core: Core<M>,
+    /// Inputs or state changed since the outputs were last computed.
+    outputs_stale: bool,
+}
+
+/// Communication points are compared with this relative tolerance: masters pass t0 + n·h,
+/// which differs from a sum of steps by rounding.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= TIME_TOLERANCE * a.abs().max(b.abs()).max(1.0)
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(log: Logger, guid: &'static str) -> Self {
+        Instance { log, guid, core: Core::fresh(), outputs_stale: true }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.core.time
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
+        if !start.is_finite() {
+            return Err(Fail::error(format!("startTime = {start} is not finite")));
+        }
+        if let Some(stop) = stop {
+            if !(stop.is_finite() && stop >= start) {
+                return Err(Fail::error(format!("stopTime = {stop} must be finite and ≥ startTime = {start}")));
+            }
+        }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(Fail::error(format!("tolerance = {tol} must be finite and > 0")));
+            }
+        }
+        self.core.tolerance = tolerance;
+        self.core.start_time = start;
+        self.core.stop_time = stop;
+        self.core.time = start;
+        Ok(Status::Ok)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Outcome {
+        self.core.state = State::InitializationMode;
+        self.outputs_stale = true;
+        Ok(Status::Ok)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Outcome {
+        let mut model = self.core.model.clone();
+        model.initialize(self.core.start_time).map_err(Fail::error)?;
+        self.core.model = model;
+        self.core.state = State::StepComplete;
+        self.outputs_stale = true;
+        self.log.log(Status::Ok, &format!("initialised at t = {}", self.core.time));
+        Ok(Status::Ok)
+    }
+
+    pub fn terminate(&mut self) -> Outcome {
+        self.core.state = State::Terminated;
+        self.log.log(Status::Ok, &format!("terminated at t = {}", self.core.time));
+        Ok(Status::Ok)
+    }
+
+    /// Back to the freshly instantiated state; the logger and its filter stay.
+    pub fn reset(&mut self) -> Outcome {
+        self.core = Core::fresh();
+        self.outputs_stale = true;
+        self.log.log(Status::Ok, "reset to the instantiated state");
+        Ok(Status::Ok)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Outcome {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Fail::error(format!("communicationStepSize = {h} must be finite and > 0")));
+        }
+        if !(t.is_finite() && same_time(t, self.core.time)) {
+            return Err(Fail::error(format!(
+                "currentCommunicationPoint = {t} differs from the FMU's time {}",
+                self.core.time
+            )));
+        }
+        if let Some(stop) = self.core.stop_time {
+            if t + h > stop && !same_time(t + h, stop) {
+                return Err(Fail::error(format!("a step to t = {} goes beyond stopTime = {stop}", t + h)));
+            }
+        }
+        if let Err(why) = self.core.model.do_step(self.core.time, h) {
+            self.core.state = State::StepFailed;
+            return Err(Fail {
+                status: Status::Discard,
+                message: format!(
+                    "step from t = {t} by h = {h} discarded: {why}; the FMU stays at t = {} (restore a saved FMU state or reset to go on)",
+                    self.core.time
+                ),
+            });
+        }
+        // The master's grid, not a running sum of steps.
+        self.core.time = t + h;
+        self.outputs_stale = true;
+        Ok(Status::Ok)
+    }
+
+    /// fmi2Terminated: true after a discarded step (FMI 2.0 §4.2.3), so masters stop.
+    pub fn terminated_status(&self) -> bool {
+        self.core.state == State::StepFailed
+    }
+
+    fn refresh_outputs(&mut self) {
+        if self.outputs_stale {
+            if self.core.state == State::InitializationMode {
+                // Outputs during initialisation follow the parameters set so far; invalid
+                // parameters are reported by fmi2ExitInitializationMode, not here.
+                let _ = self.core.model.initialize(self.core.start_time);
+            }
+            self.core.model.update_outputs();
+            self.outputs_stale = false;
+        }
+    }
+
+    /// Restores a saved core (fmi2SetFMUstate / fmi2DeSerializeFMUstate).
+    pub fn restore(&mut self, core: Core<M>) {
+        self.core = core;
+        self.outputs_stale = true;
+        self.log.log(Status::Ok, &format!("FMU state restored at t = {}", self.core.time));
+    }
+}
+
+/// Get and set, generic over the variable type: one implementation of the checks for
+/// Reals, Integers and Booleans.
+pub trait Access<M, T: Copy> {
+    const TYPE_NAME: &'static str;
+    fn meta(&self) -> &Meta;
+    fn get(&self, m: &M) -> T;
+    fn setter(&self) -> Option<fn(&mut M, T)>;
+    /// Why `value` is refused for this variable, if it is.
+    fn reject(&self, value: T) -> Option<String>;
+}
+
+impl<M: Model> Instance<M> {
+    /// Reads `vrs` into `out`, converting each value with `to_c`; refuses unknown value
+    /// references before writing anything.
+    pub fn get<T: Copy, C, V: Access<M, T>>(&mut self, vars: &[V], vrs: &[u32], out: &mut [C], to_c: impl Fn(T) -> C) -> Outcome {
+        if let Some(vr) = vrs.iter().find(|&&vr| vars.get(vr as usize).is_none()) {
+            return Err(Fail::error(format!("unknown value reference {vr} for a variable of type {}", V::TYPE_NAME)));
+        }
+        self.refresh_outputs();
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = to_c(vars[vr as usize].get(&self.core.model));
+        }
+        Ok(Status::Ok)
+    }
+
+    /// Sets `vrs` to `values` (converted with `from_c`) only if every one of them is
+    /// acceptable: known, settable in this state, finite and within min/max.
+    pub fn set<T: Copy, C: Copy, V: Access<M, T>>(&mut self, vars: &[V], vrs: &[u32], values: &[C], from_c: impl Fn(C) -> T) -> Outcome {
+        let state = self.core.state;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let value = from_c(value);
+            let Some(var) = vars.get(vr as usize) else {
+                return Err(Fail::error(format!("unknown value reference {vr} for a variable of type {}", V::TYPE_NAME)));
+            };
+            let meta = var.meta();
+            if !meta.kind.settable_in(state) {
+                return Err(Fail::error(format!(
+                    "cannot set {} (vr {vr}) in state {state:?}: {}",
+                    meta.name,
+                    meta.kind.why_not_settable(state)
+                )));
+            }
+            if let Some(why) = var.reject(value) {
+                return Err(Fail::error(format!("{} (vr {vr}) refused: {why}; nothing was set", meta.name)));
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let var = &vars[vr as usize];
+            (var.setter().expect("checked: settable kinds have setters"))(&mut self.core.model, from_c(value));
+        }
+        self.outputs_stale = true;
+        Ok(Status::Ok)
+    }
+}
+
+impl<M> Access<M, f64> for super::table::RealVar<M> {
+    const TYPE_NAME: &'static str = "Real";
+    fn meta(&self) -> &Meta {
+        &self.meta
+    }
+    fn get(&self, m: &M) -> f64 {
+        (self.get)(m)
+    }
+    fn setter(&self) -> Option<fn(&mut M, f64)> {
+        self.set
+    }
+    fn reject(&self, v: f64) -> Option<String> {
+        if !v.is_finite() {
+            return Some(format!("value {v} is not finite"));
+        }
+        match (self.min, self.max) {
+            (Some(min), _) if v < min => Some(format!("value {v} is below min = {min} {}", self.unit)),
+            (_, Some(max)) if v > max => Some(format!("value {v} is above max = {max} {}", self.unit)),
+            _ => None,
+        }
+    }
+}
+
+impl<M> Access<M, i32> for super::table::IntegerVar<M> {
+    const TYPE_NAME: &'static str = "Integer";
+    fn meta(&self) -> &Meta {
+        &self.meta
+    }
+    fn get(&self, m: &M) -> i32 {
+        (self.get)(m)
+    }
+    fn setter(&self) -> Option<fn(&mut M, i32)> {
+        self.set
+    }
+    fn reject(&self, v: i32) -> Option<String> {
+        match (self.min, self.max) {
+            (Some(min), _) if v < min => Some(format!("value {v} is below min = {min}")),
+            (_, Some(max)) if v > max => Some(format!("value {v} is above max = {max}")),
+            _ => None,
+        }
+    }
+}
+
+impl<M> Access<M, bool> for super::table::BooleanVar<M> {
+    const TYPE_NAME: &'static str = "Boolean";
+    fn meta(&self) -> &Meta {
+        &self.meta
+    }
+    fn get(&self, m: &M) -> bool {
+        (self.get)(m)
+    }
+    fn setter(&self) -> Option<fn(&mut M, bool)> {
+        self.set
+    }
+    fn reject(&self, _: bool) -> Option<String> {
+        None
+    }
+}

@@ -1,0 +1,40 @@
+//! What the export layer needs from a model: its description, its table, and three verbs.
+
+use serde::{de::DeserializeOwned, Serialize};
+
+use super::table::Table;
+
+/// Static facts about an FMU, written into `modelDescription.xml` and its documentation.
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    /// The communication step the model is tuned for (`<DefaultExperiment stepSize>`).
+    pub default_step: f64,
+    pub default_stop_time: f64,
+    /// HTML fragment with the equations, for `documentation/index.html`.
+    pub equations_html: &'static str,
+}
+
+/// A co-simulation model. The whole value is the FMU state: it is cloned for
+/// fmi2GetFMUstate and serialised for fmi2SerializeFMUstate, so it holds plain data only.
+pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
+    fn info() -> &'static ModelInfo;
+    fn table() -> &'static Table<Self>;
+
+    /// A fresh instance: parameters at their defaults (these are the table's start values),
+    /// inputs at their start values.
+    fn new() -> Self;
+
+    /// End of initialisation at `start_time`: check parameters (the error names the one at
+    /// fault) and set the states from them.
+    fn initialize(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Advance from `t` by `h` with the inputs held. On `Err` (a result that would not be
+    /// finite) `self` must be unchanged; the layer relies on it.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
+
+    /// Recompute the outputs from the state and the current inputs (direct feed-through).
+    /// Called lazily, before outputs are read after inputs or the state changed.
+    fn update_outputs(&mut self);
+}

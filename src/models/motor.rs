@@ -1,0 +1,110 @@
+//! The drive-motor FMU (modelIdentifier `motor`): physics.md §3 bound to its variable table.
+
+use serde::{Deserialize, Serialize};
+
+use crate::fmi2::model::{Model, ModelInfo};
+use crate::fmi2::table::{BooleanVar, RealVar, Table};
+use crate::physics::motor::{self, MotorInputs, MotorOutputs, MotorParams, MotorState};
+use crate::{boolean, real};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Motor {
+    p: MotorParams,
+    u: MotorInputs,
+    x: MotorState,
+    y: MotorOutputs,
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "motor",
+    model_name: "PoweredTrailer.DriveMotor",
+    description: "DC drive motor of the powered trailer: current-controlled two-quadrant chopper, \
+                  reduction gear to the trailer's front wheel, battery energy and SOC (physics.md §3)",
+    default_step: 1e-3,
+    default_stop_time: 10.0,
+    equations_html: r#"<p>Armature: L·di/dt = u<sub>a</sub> − R·i − K·ω<sub>m</sub>; motor torque τ<sub>m</sub> = K·i − B·ω<sub>m</sub>; ω<sub>m</sub> = N·ω<sub>wheel</sub>.</p>
+<p>Wheel torque: τ<sub>wheel</sub> = N·η·τ<sub>m</sub> when motoring (τ<sub>m</sub>·ω<sub>m</sub> ≥ 0), N·τ<sub>m</sub>/η when regenerating.</p>
+<p>Current reference from the torque demand, friction compensated: i<sub>ref</sub> = (τ<sub>cmd</sub>/(N·η) + B·ω<sub>m</sub>)/K motoring, (τ<sub>cmd</sub>·η/N + B·ω<sub>m</sub>)/K regenerating,
+clipped to i<sub>lim</sub> = min(I<sub>max</sub>, P<sub>max</sub>/max(K·|ω<sub>m</sub>|, 1 V)).
+The current follows i<sub>ref</sub> with time constant τ<sub>i</sub> while the voltage this needs lies in [0, V<sub>bat</sub>]; otherwise u<sub>a</sub> saturates and the armature equation governs.</p>
+<p>enable = false opens the clutch: τ<sub>wheel</sub> = 0, i = 0. The drive also declutches itself for ω<sub>wheel</sub> ≤ 0 or ω<sub>wheel</sub> &gt; omega_declutch (re-engaging below 0.95·omega_declutch).</p>
+<p>P<sub>elec</sub> = u<sub>a</sub>·i, P<sub>mech</sub> = τ<sub>m</sub>·ω<sub>m</sub>, P<sub>wheel</sub> = τ<sub>wheel</sub>·ω<sub>wheel</sub>, E<sub>elec</sub> = ∫P<sub>elec</sub> dt, soc = soc0 − E<sub>elec</sub>/E<sub>bat</sub>.</p>"#,
+};
+
+static REALS: &[RealVar<Motor>] = &[
+    real!(0, "tau_cmd", Input, "N.m", "Wheel-torque demand from the controller", m => m.u.tau_cmd),
+    real!(1, "omega_wheel", Input, "rad/s", "Angular speed of the driven wheel", m => m.u.omega_wheel),
+    real!(2, "tau_wheel", Output, "N.m", "Torque the drive applies to the wheel", m => m.y.tau_wheel, depends = ["omega_wheel", "enable"]),
+    real!(3, "tau_available", Output, "N.m", "Largest driving wheel torque available now (current, power, voltage limits)", m => m.y.tau_available, depends = ["omega_wheel", "enable"]),
+    real!(4, "tau_regen_available", Output, "N.m", "Largest braking (regenerating) wheel torque available now, as a magnitude", m => m.y.tau_regen_available, depends = ["omega_wheel", "enable"]),
+    real!(5, "i", Output, "A", "Armature current", m => m.y.i, depends = ["omega_wheel", "enable"]),
+    real!(6, "u_a", Output, "V", "Armature voltage set by the chopper", m => m.y.u_a, depends = ["omega_wheel", "enable"]),
+    real!(7, "omega_motor", Output, "rad/s", "Motor shaft speed N·omega_wheel", m => m.y.omega_motor, depends = ["omega_wheel"]),
+    real!(8, "P_elec", Output, "W", "Electrical power drawn from the battery u_a·i", m => m.y.p_elec, depends = ["omega_wheel", "enable"]),
+    real!(9, "P_mech", Output, "W", "Mechanical power at the motor shaft tau_m·omega_m", m => m.y.p_mech, depends = ["omega_wheel", "enable"]),
+    real!(10, "P_wheel", Output, "W", "Power delivered to the wheel tau_wheel·omega_wheel", m => m.y.p_wheel, depends = ["omega_wheel", "enable"]),
+    real!(11, "E_elec", Output, "J", "Electrical energy drawn since the start", m => m.y.e_elec),
+    real!(12, "soc", Output, "1", "Battery state of charge", m => m.y.soc),
+    real!(13, "V_bat", Parameter, "V", "Battery (chopper supply) voltage", m => m.p.v_bat, min = 0.0),
+    real!(14, "R", Parameter, "Ohm", "Armature resistance", m => m.p.r, min = 0.0),
+    real!(15, "L", Parameter, "H", "Armature inductance", m => m.p.l, min = 0.0),
+    real!(16, "K", Parameter, "V.s/rad", "Motor constant (back-EMF and torque constant)", m => m.p.k, min = 0.0),
+    real!(17, "B", Parameter, "N.m.s/rad", "Viscous friction at the motor shaft", m => m.p.b, min = 0.0),
+    real!(18, "N", Parameter, "1", "Reduction ratio motor : wheel", m => m.p.n, min = 0.0),
+    real!(19, "eta", Parameter, "1", "Gear efficiency", m => m.p.eta, min = 0.0, max = 1.0),
+    real!(20, "I_max", Parameter, "A", "Current limit", m => m.p.i_max, min = 0.0),
+    real!(21, "P_max", Parameter, "W", "Rated air-gap power K·omega_m·|i|", m => m.p.p_max, min = 0.0),
+    real!(22, "tau_i", Parameter, "s", "Time constant of the current loop", m => m.p.tau_i, min = 0.0),
+    real!(23, "omega_declutch", Parameter, "rad/s", "Wheel speed above which the drive declutches", m => m.p.omega_declutch, min = 0.0),
+    real!(24, "E_bat", Parameter, "J", "Usable battery energy", m => m.p.e_bat, min = 0.0),
+    real!(25, "soc0", Parameter, "1", "Initial state of charge", m => m.p.soc0, min = 0.0, max = 1.0),
+];
+
+static BOOLEANS: &[BooleanVar<Motor>] = &[
+    boolean!(0, "enable", Input, "Clutch closed: the drive may apply torque", m => m.u.enable),
+    boolean!(1, "soc_limits_drive", Parameter, "When true the drive declutches at SOC 0", m => m.p.soc_limits_drive),
+];
+
+static TABLE: Table<Motor> = Table { reals: REALS, integers: &[], booleans: BOOLEANS };
+
+impl Model for Motor {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn table() -> &'static Table<Self> {
+        &TABLE
+    }
+
+    fn new() -> Self {
+        let p = MotorParams::default();
+        let u = MotorInputs::default();
+        let x = MotorState::initial(&p);
+        Motor { p, u, x, y: motor::outputs(&p, &x, &u) }
+    }
+
+    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
+        self.p.validate().map_err(|e| e.to_string())?;
+        self.x = MotorState::initial(&self.p);
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        self.x = motor::step(&self.p, &self.x, &self.u, h).map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) {
+        self.y = motor::outputs(&self.p, &self.x, &self.u);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_consistent() {
+        TABLE.check().unwrap();
+    }
+}

@@ -1,0 +1,173 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.DriveMotor" guid="{f45dcd8d-8b02-56d4-babc-efc089d3796d}" description="DC drive motor of the powered trailer: current-controlled two-quadrant chopper, reduction gear to the trailer's front wheel, battery energy and SOC (physics.md §3)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="motor" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="Ohm">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="H">
+      <BaseUnit kg="1" m="2" s="-2" A="-2"/>
+    </Unit>
+    <Unit name="V.s/rad">
+      <BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Angle" description="Plane angle, computed in rad, shown in deg">
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Life-cycle events: initialisation, termination, reset, FMU-state restore"/>
+    <Category name="logStatusWarning" description="Calls that succeed with fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Steps refused with fmi2Discard (always logged)"/>
+    <Category name="logStatusError" description="Calls refused with fmi2Error (always logged)"/>
+    <Category name="logStatusFatal" description="Internal faults reported with fmi2Fatal (always logged)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="tau_cmd" valueReference="0" description="Wheel-torque demand from the controller" causality="input" variability="continuous">
+      <Real unit="N.m" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_wheel" valueReference="1" description="Angular speed of the driven wheel" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_wheel" valueReference="2" description="Torque the drive applies to the wheel" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_available" valueReference="3" description="Largest driving wheel torque available now (current, power, voltage limits)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_regen_available" valueReference="4" description="Largest braking (regenerating) wheel torque available now, as a magnitude" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="i" valueReference="5" description="Armature current" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_a" valueReference="6" description="Armature voltage set by the chopper" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_motor" valueReference="7" description="Motor shaft speed during the last step (0 while declutched)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="P_elec" valueReference="8" description="Electrical power drawn from the battery u_a·i" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <ScalarVariable name="P_mech" valueReference="9" description="Mechanical power at the motor shaft tau_m·omega_m" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <ScalarVariable name="P_wheel" valueReference="10" description="Power delivered to the wheel tau_wheel·omega_wheel" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <ScalarVariable name="E_elec" valueReference="11" description="Electrical energy drawn since the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="soc" valueReference="12" description="Battery state of charge" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="V_bat" valueReference="13" description="Battery (chopper supply) voltage" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0" start="400"/>
+    </ScalarVariable>
+    <ScalarVariable name="R" valueReference="14" description="Armature resistance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="L" valueReference="15" description="Armature inductance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="K" valueReference="16" description="Motor constant (back-EMF and torque constant)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="B" valueReference="17" description="Viscous friction at the motor shaft" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="N" valueReference="18" description="Reduction ratio motor : wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" start="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="eta" valueReference="19" description="Gear efficiency" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.95"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_max" valueReference="20" description="Current limit" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A" min="0" start="450"/>
+    </ScalarVariable>
+    <ScalarVariable name="P_max" valueReference="21" description="Rated air-gap power K·omega_m·|i|" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" min="0" start="55927"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_i" valueReference="22" description="Time constant of the current loop" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_declutch" valueReference="23" description="Wheel speed above which the drive declutches" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" start="194.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="E_bat" valueReference="24" description="Usable battery energy" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="J" min="0" start="72000000"/>
+    </ScalarVariable>
+    <ScalarVariable name="soc0" valueReference="25" description="Initial state of charge" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.9"/>
+    </ScalarVariable>
+    <ScalarVariable name="enable" valueReference="0" description="Clutch closed: the drive may apply torque" causality="input" variability="discrete">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="soc_limits_drive" valueReference="1" description="When true the drive declutches at SOC 0" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies="2 27"/>
+      <Unknown index="4" dependencies="2 27"/>
+      <Unknown index="5" dependencies="2 27"/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -14,3 +14,6 @@ pub mod snapshot;
 pub mod states;
 pub mod table;
 pub mod units;
+
+#[cfg(test)]
+mod tests;

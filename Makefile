@@ -1,0 +1,35 @@
+# Two entry points (see README):
+#   make run   — build and pack the FMUs, simulate them, write the report
+#   make test  — every test: Rust unit + C-ABI integration tests, fmpy checks
+# Both install what they need: the Python venv from python-check/requirements.txt, and for
+# the tests libclang (scripts/system-deps.sh).
+
+VENV ?= .venv
+PY := $(VENV)/bin/python
+CARGO ?= cargo
+
+.PHONY: run test pack venv bench clean
+
+pack:
+	$(CARGO) run --release --locked -p fmu-pack
+
+$(VENV)/.installed: python-check/requirements.txt
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r python-check/requirements.txt
+	touch $@
+
+venv: $(VENV)/.installed
+
+run: pack venv
+	$(PY) python-check/run_motor.py
+
+test: pack venv
+	scripts/system-deps.sh
+	$(CARGO) test --release --locked --workspace
+	$(PY) -m pytest python-check
+
+bench: pack
+	$(CARGO) bench --locked --bench fmi_abi
+
+clean:
+	rm -rf dist $(VENV)

@@ -1,0 +1,139 @@
+//! The layer's own behaviour on a toy model whose step can be made to fail: the paths a
+//! healthy physics model never takes through the ABI (fmi2Discard, recovery from it).
+
+use serde::{Deserialize, Serialize};
+
+use super::ffi::Status;
+use super::instance::{Core, Instance};
+use super::logger::Logger;
+use super::model::{Model, ModelInfo};
+use super::snapshot;
+use super::states::State;
+use super::table::{RealVar, Table};
+use crate::real;
+
+/// x' = a·x; the step is refused when it would overflow.
+#[derive(Clone, Serialize, Deserialize)]
+struct Growth {
+    a: f64,
+    x: f64,
+    y: f64,
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "growth",
+    model_name: "Growth",
+    description: "x' = a x",
+    default_step: 1e-3,
+    default_stop_time: 1.0,
+    equations_html: "",
+};
+
+static REALS: &[RealVar<Growth>] = &[
+    real!(0, "a", Input, "1/s", "growth rate", m => m.a),
+    real!(1, "y", Output, "1", "x", m => m.y),
+];
+static TABLE: Table<Growth> = Table { reals: REALS, integers: &[], booleans: &[] };
+
+impl Model for Growth {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+    fn table() -> &'static Table<Self> {
+        &TABLE
+    }
+    fn new() -> Self {
+        Growth { a: 1.0, x: 1.0, y: 1.0 }
+    }
+    fn initialize(&mut self, _: f64) -> Result<(), String> {
+        self.x = 1.0;
+        Ok(())
+    }
+    fn do_step(&mut self, _: f64, h: f64) -> Result<(), String> {
+        let x = self.x * (self.a * h).exp();
+        if !x.is_finite() {
+            return Err("x would overflow".into());
+        }
+        self.x = x;
+        Ok(())
+    }
+    fn update_outputs(&mut self) {
+        self.y = self.x;
+    }
+}
+
+fn started() -> Instance<Growth> {
+    let mut inst = Instance::<Growth>::new(Logger::new(None, std::ptr::null_mut(), "t", false), "{guid}");
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    inst
+}
+
+fn y(inst: &mut Instance<Growth>) -> f64 {
+    let mut out = [0.0];
+    inst.get(TABLE.reals, &[1], &mut out, |v| v).unwrap();
+    out[0]
+}
+
+#[test]
+fn a_non_finite_step_is_discarded_and_recoverable_from_a_saved_state() {
+    let mut inst = started();
+    inst.do_step(0.0, 0.5).unwrap();
+    let saved: Core<Growth> = inst.core.clone();
+    let blob = snapshot::serialize("{guid}", &inst.core);
+    let before = y(&mut inst);
+
+    inst.set(TABLE.reals, &[0], &[1e308], |v| v).unwrap();
+    let fail = inst.do_step(0.5, 0.5).unwrap_err();
+    assert_eq!(fail.status, Status::Discard);
+    assert!(fail.message.contains("x would overflow"), "{}", fail.message);
+    assert_eq!(inst.core.state, State::StepFailed);
+    assert!(inst.terminated_status(), "fmi2Terminated is true after a discard");
+    assert_eq!(inst.time(), 0.5, "fmi2LastSuccessfulTime is the step's start");
+    assert_eq!(y(&mut inst).to_bits(), before.to_bits(), "the failed step committed nothing");
+    assert!(inst.do_step(0.5, 0.5).is_err(), "no stepping on after a discard");
+
+    inst.restore(saved);
+    assert_eq!(inst.core.state, State::StepComplete);
+    inst.do_step(0.5, 0.5).unwrap();
+    let via_memory = y(&mut inst);
+
+    let mut other = started();
+    other.restore(snapshot::deserialize::<Growth>("{guid}", &blob).unwrap());
+    other.do_step(0.5, 0.5).unwrap();
+    assert_eq!(via_memory.to_bits(), y(&mut other).to_bits());
+    assert!((via_memory - 1.0f64.exp()).abs() < 1e-15);
+}
+
+#[test]
+fn a_refused_set_sets_nothing() {
+    let mut inst = started();
+    let fail = inst.set(TABLE.reals, &[0, 1], &[2.0, 3.0], |v| v).unwrap_err();
+    assert!(fail.message.contains("y (vr 1)") && fail.message.contains("output"), "{}", fail.message);
+    inst.do_step(0.0, 1.0).unwrap();
+    assert!((y(&mut inst) - 1.0f64.exp()).abs() < 1e-15, "a stayed 1");
+}
+
+#[test]
+fn stop_time_is_enforced_with_tolerance() {
+    let mut inst = Instance::<Growth>::new(Logger::new(None, std::ptr::null_mut(), "t", false), "{guid}");
+    inst.setup_experiment(None, 0.0, Some(0.3)).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    let mut t = 0.0;
+    for _ in 0..3 {
+        inst.do_step(t, 0.1).unwrap();
+        t += 0.1; // 0.30000000000000004 after three steps: still on the grid.
+    }
+    let fail = inst.do_step(t, 0.1).unwrap_err();
+    assert!(fail.message.contains("beyond stopTime"), "{}", fail.message);
+}
+
+#[test]
+fn serialised_states_of_another_model_are_refused() {
+    let inst = started();
+    let blob = snapshot::serialize("{guid}", &inst.core);
+    let err = snapshot::deserialize::<Growth>("{other}", &blob).err().unwrap();
+    assert!(err.contains("another version"), "{err}");
+}

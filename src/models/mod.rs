@@ -3,6 +3,7 @@
 
 use crate::fmi2::{description, documentation, model::Model, model::ModelInfo};
 
+pub mod hitch;
 pub mod motor;
 
 /// One FMU of the project, as the packaging tool needs it.
@@ -25,4 +26,4 @@ const fn entry<M: Model>(package: &'static str) -> Entry {
     }
 }
 
-pub const ALL: &[Entry] = &[entry::<motor::Motor>("fmu-motor")];
+pub const ALL: &[Entry] = &[entry::<motor::Motor>("fmu-motor"), entry::<hitch::Hitch>("fmu-hitch")];

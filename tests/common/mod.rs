@@ -158,6 +158,22 @@ pub fn stimulate(fmu: &Fmu, inst: &mut InstanceCS, t: f64) {
             inst.set_real(&fmu.vrs(&["tau_cmd", "omega_wheel"]), &[tau, omega]).expect("set motor inputs");
             inst.set_boolean(&[fmu.vr("enable")], &[1]).expect("set enable");
         }
+        "hitch" => {
+            // The car pulls the trailer at 10 m/s through a stretch that wobbles, the car
+            // weaves, and the drive's limits bind now and then.
+            let stretch = 1.3e-3 + 4e-4 * (5.0 * t).sin();
+            let names = [
+                "car_hitch_x", "car_hitch_y", "car_hitch_vx", "car_hitch_vy", "tongue_x", "tongue_y", "tongue_vx",
+                "tongue_vy", "psi_car", "psi_trailer", "omega_wheel", "tau_available", "tau_regen_available",
+                "F_drive_max",
+            ];
+            let values = [
+                10.0 * t + stretch, 1e-4 * t.sin(), 10.0 + 2e-3 * (5.0 * t).cos(), 1e-4 * t.cos(), 10.0 * t, 0.0, 10.0,
+                0.0, 0.05 * (2.0 * t).sin(), 0.04 * (2.0 * t - 0.3).sin(), 10.0 / 0.1905, 60.0 + 40.0 * (3.0 * t).sin(),
+                80.0, 5000.0,
+            ];
+            inst.set_real(&fmu.vrs(&names), &values).expect("set hitch inputs");
+        }
         _ => {}
     }
 }

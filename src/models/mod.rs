@@ -3,8 +3,10 @@
 
 use crate::fmi2::{description, documentation, model::Model, model::ModelInfo};
 
+pub mod car;
 pub mod hitch;
 pub mod motor;
+pub mod trailer;
 
 /// One FMU of the project, as the packaging tool needs it.
 pub struct Entry {
@@ -26,4 +28,9 @@ const fn entry<M: Model>(package: &'static str) -> Entry {
     }
 }
 
-pub const ALL: &[Entry] = &[entry::<motor::Motor>("fmu-motor"), entry::<hitch::Hitch>("fmu-hitch")];
+pub const ALL: &[Entry] = &[
+    entry::<car::Car>("fmu-car"),
+    entry::<trailer::Trailer>("fmu-trailer"),
+    entry::<motor::Motor>("fmu-motor"),
+    entry::<hitch::Hitch>("fmu-hitch"),
+];

@@ -1,0 +1,1179 @@
+//! The car: linear bicycle model, 3 DOF + pose, with a limited PI driver (`physics.md` §1).
+//!
+//! States X, Y, ψ, u, v, r (ground position, yaw, body-frame velocities, yaw rate) plus the
+//! integral of the driver's speed error. The hitch force is an input in the ground frame acting
+//! on the car at its ball, body (−c_h, 0). Inputs are held over a step; the step is classic RK4
+//! with sub-steps of at most `h_int` ([`super::solver`]).
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use super::solver::{all_finite, fmax, fmin, rk4_step, sin_cos, substeps, tanh_fast, SinCosNear};
+use super::{finite, require, NonFinite, ParamError, G};
+
+/// Parameters of the car, `physics.md` §1 table. FMI names in brackets where they differ.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CarParams {
+    /// mass, kg
+    pub m: f64,
+    /// yaw inertia, kg·m² (`Iz`)
+    pub iz: f64,
+    /// CG to front axle, m
+    pub a1: f64,
+    /// CG to rear axle, m
+    pub a2: f64,
+    /// front axle cornering stiffness, N/rad (`C_af`)
+    pub c_af: f64,
+    /// rear axle cornering stiffness, N/rad (`C_ar`)
+    pub c_ar: f64,
+    /// CG to hitch ball (behind), m
+    pub c_h: f64,
+    /// traction force limit, N (`F_trac_max`)
+    pub f_trac_max: f64,
+    /// power limit, W (`P_max`)
+    pub p_max: f64,
+    /// brake force limit, N (`F_brake_max`)
+    pub f_brake_max: f64,
+    /// rolling-resistance coefficient (`Crr`)
+    pub crr: f64,
+    /// drag area, m² (`CdA`)
+    pub cda: f64,
+    /// air density, kg/m³
+    pub rho: f64,
+    /// driver proportional gain, N/(m/s)
+    pub kp_drv: f64,
+    /// driver integral gain, N/m
+    pub ki_drv: f64,
+    /// slip-angle regularisation / lateral-force fade speed, m/s
+    pub u_min: f64,
+    /// road grade θ, rad, uphill positive
+    pub grade: f64,
+    /// driver trim force, N (`F_trac0`)
+    pub f_trac0: f64,
+    /// initial X, m
+    pub x0: f64,
+    /// initial Y, m
+    pub y0: f64,
+    /// initial yaw, rad
+    pub psi0: f64,
+    /// initial forward speed u, m/s
+    pub v0: f64,
+    /// longest internal RK4 sub-step, s
+    pub h_int: f64,
+}
+
+/// Default internal RK4 step, s. The fastest car mode is the lateral/yaw pair at the
+/// regularisation speed u_min = 2 m/s: λ ≈ (C_af + C_ar)/(m·u_min) ≈ 67 s⁻¹ and
+/// (a1²C_af + a2²C_ar)/(Iz·u_min) ≈ 72 s⁻¹, so λ·h_int ≈ 0.07: RK4's local error factor
+/// (λh)⁵/120 ≈ 1.5e-8 of the transient, and the test
+/// `h_int_default_is_micrometre_accurate` shows positions within 1 µm of a 0.1 ms reference
+/// over a 10 s steered run. At the default communication step (1 ms) it is one RK4 step.
+pub const H_INT_DEFAULT: f64 = 1e-3;
+
+/// Speed scale of the rolling-resistance sign smoothing `tanh(u / 0.1)`, m/s (§1).
+pub const U_RR: f64 = 0.1;
+
+impl Default for CarParams {
+    /// The defaults of `physics.md` §1; pose and speed 0, flat road, no trim.
+    fn default() -> Self {
+        CarParams {
+            m: 1200.0,
+            iz: 1800.0,
+            a1: 1.0,
+            a2: 1.5,
+            c_af: 80_000.0,
+            c_ar: 80_000.0,
+            c_h: 2.5,
+            f_trac_max: 3700.0,
+            p_max: 70_000.0,
+            f_brake_max: 9000.0,
+            crr: 0.012,
+            cda: 0.70,
+            rho: 1.2,
+            kp_drv: 3000.0,
+            ki_drv: 1500.0,
+            u_min: 2.0,
+            grade: 0.0,
+            f_trac0: 0.0,
+            x0: 0.0,
+            y0: 0.0,
+            psi0: 0.0,
+            v0: 0.0,
+            h_int: H_INT_DEFAULT,
+        }
+    }
+}
+
+impl CarParams {
+    /// Rejects physically impossible values, naming the parameter by its FMI name.
+    /// `h_int ≤ 10 ms` keeps RK4 (stable for |λh| ≲ 2.8) three times inside its stability
+    /// limit for the fastest default mode and accurate.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        require("m", self.m, self.m > 0.0, "> 0")?;
+        require("Iz", self.iz, self.iz > 0.0, "> 0")?;
+        require("a1", self.a1, self.a1 >= 0.0, ">= 0")?;
+        require("a2", self.a2, self.a2 >= 0.0, ">= 0")?;
+        require(
+            "a2",
+            self.a2,
+            self.a1 + self.a2 > 0.0,
+            "such that the wheelbase a1 + a2 > 0",
+        )?;
+        require("C_af", self.c_af, self.c_af >= 0.0, ">= 0")?;
+        require("C_ar", self.c_ar, self.c_ar >= 0.0, ">= 0")?;
+        require("c_h", self.c_h, self.c_h >= 0.0, ">= 0")?;
+        require(
+            "F_trac_max",
+            self.f_trac_max,
+            self.f_trac_max >= 0.0,
+            ">= 0",
+        )?;
+        require("P_max", self.p_max, self.p_max >= 0.0, ">= 0")?;
+        require(
+            "F_brake_max",
+            self.f_brake_max,
+            self.f_brake_max >= 0.0,
+            ">= 0",
+        )?;
+        require("Crr", self.crr, self.crr >= 0.0, ">= 0")?;
+        require("CdA", self.cda, self.cda >= 0.0, ">= 0")?;
+        require("rho", self.rho, self.rho >= 0.0, ">= 0")?;
+        require("kp_drv", self.kp_drv, self.kp_drv >= 0.0, ">= 0")?;
+        require("ki_drv", self.ki_drv, self.ki_drv >= 0.0, ">= 0")?;
+        require("u_min", self.u_min, self.u_min > 0.0, "> 0")?;
+        require(
+            "grade",
+            self.grade,
+            self.grade.abs() < std::f64::consts::FRAC_PI_2,
+            "in (-pi/2, pi/2)",
+        )?;
+        require("F_trac0", self.f_trac0, true, "finite")?;
+        require("x0", self.x0, true, "finite")?;
+        require("y0", self.y0, true, "finite")?;
+        require("psi0", self.psi0, true, "finite")?;
+        require("v0", self.v0, true, "finite")?;
+        require(
+            "h_int",
+            self.h_int,
+            self.h_int > 0.0 && self.h_int <= 0.01,
+            "in (0, 0.01] s",
+        )?;
+        Ok(())
+    }
+
+    /// Wheelbase L = a1 + a2, m.
+    pub fn wheelbase(&self) -> f64 {
+        self.a1 + self.a2
+    }
+
+    /// Understeer gradient K_us = (m/L)(a2/C_af − a1/C_ar), rad/(m/s²) (§7 oracle).
+    pub fn understeer_gradient(&self) -> f64 {
+        self.m / self.wheelbase() * (self.a2 / self.c_af - self.a1 / self.c_ar)
+    }
+
+    /// Road load of §1 at forward speed u: Crr·m·g·cos θ·tanh(u/0.1) + ½ρ·CdA·u|u| + m·g·sin θ, N.
+    pub fn road_load(&self, u: f64) -> f64 {
+        let (s, c) = sin_cos(self.grade);
+        self.crr * self.m * G * c * tanh_fast(u * (1.0 / U_RR))
+            + 0.5 * self.rho * self.cda * u * u.abs()
+            + self.m * G * s
+    }
+}
+
+/// Inputs of the car (§5: `delta`, `v_ref`, `F_hitch_x`, `F_hitch_y`), held over a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CarInputs {
+    /// front road-wheel angle δ, rad (left positive)
+    pub delta: f64,
+    /// driver's speed set-point, m/s
+    pub v_ref: f64,
+    /// hitch force on the car at the ball, ground X, N
+    pub f_hitch_x: f64,
+    /// hitch force on the car at the ball, ground Y, N
+    pub f_hitch_y: f64,
+}
+
+/// State of the car.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CarState {
+    /// ground X of the CG, m
+    pub x: f64,
+    /// ground Y of the CG, m
+    pub y: f64,
+    /// yaw ψ, rad (continuous, not wrapped)
+    pub psi: f64,
+    /// body-frame forward velocity, m/s
+    pub u: f64,
+    /// body-frame lateral velocity, m/s
+    pub v: f64,
+    /// yaw rate, rad/s
+    pub r: f64,
+    /// driver integral ∫(v_ref − u) dt, m
+    pub int_err: f64,
+}
+
+impl CarState {
+    /// Pose (x0, y0, psi0), u = v0, v = r = 0, and the driver integral at 0: the trim of the
+    /// speed loop is the parameter `F_trac0` (F_cmd = F_trac0 at v_ref = u), so that a master
+    /// starting in steady cruise sets F_trac0 = road load instead of touching the integral.
+    pub fn initial(p: &CarParams) -> Self {
+        CarState {
+            x: p.x0,
+            y: p.y0,
+            psi: p.psi0,
+            u: p.v0,
+            v: 0.0,
+            r: 0.0,
+            int_err: 0.0,
+        }
+    }
+
+    fn to_vector(self) -> SVector<f64, 7> {
+        SVector::<f64, 7>::from([
+            self.x,
+            self.y,
+            self.psi,
+            self.u,
+            self.v,
+            self.r,
+            self.int_err,
+        ])
+    }
+
+    fn from_vector(s: &SVector<f64, 7>) -> Self {
+        CarState {
+            x: s[0],
+            y: s[1],
+            psi: s[2],
+            u: s[3],
+            v: s[4],
+            r: s[5],
+            int_err: s[6],
+        }
+    }
+}
+
+/// Outputs of the car (§5). `vx`, `vy` are the body-frame u, v; the hitch point and velocity
+/// are in the ground frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CarOutputs {
+    pub x: f64,
+    pub y: f64,
+    pub psi: f64,
+    pub vx: f64,
+    pub vy: f64,
+    pub r: f64,
+    pub hitch_x: f64,
+    pub hitch_y: f64,
+    pub hitch_vx: f64,
+    pub hitch_vy: f64,
+    pub speed: f64,
+    pub f_trac: f64,
+    pub ax: f64,
+}
+
+/// Quantities constant over one step (inputs and grade), computed once per step.
+struct Held {
+    delta: f64,
+    v_ref: f64,
+    fx: f64,
+    fy: f64,
+    /// Crr·m·g·cos θ
+    f_rr0: f64,
+    /// m·g·sin θ
+    f_grade: f64,
+    /// ½ρ·CdA
+    k_aero: f64,
+    inv_m: f64,
+    inv_iz: f64,
+    inv_u_min: f64,
+}
+
+impl Held {
+    fn new(p: &CarParams, i: &CarInputs) -> Self {
+        // sin_cos(0) = (0, 1) exactly: skip the libm call on the flat (the default)
+        let (s, c) = if p.grade == 0.0 {
+            (0.0, 1.0)
+        } else {
+            sin_cos(p.grade)
+        };
+        Held {
+            delta: i.delta,
+            v_ref: i.v_ref,
+            fx: i.f_hitch_x,
+            fy: i.f_hitch_y,
+            f_rr0: p.crr * p.m * G * c,
+            f_grade: p.m * G * s,
+            k_aero: 0.5 * p.rho * p.cda,
+            inv_m: 1.0 / p.m,
+            inv_iz: 1.0 / p.iz,
+            inv_u_min: 1.0 / p.u_min,
+        }
+    }
+}
+
+/// The heading frame of one sub-step: sin/cos near its initial heading ψ0 and the hitch
+/// force rotated into the body frame at ψ0, [F0x, F0y] = R(ψ0)ᵀ[F_hitch_x, F_hitch_y].
+struct Frame {
+    trig: SinCosNear,
+    f0x: f64,
+    f0y: f64,
+}
+
+impl Frame {
+    #[inline(always)]
+    fn new(k: &Held, psi0: f64) -> Self {
+        let trig = SinCosNear::new(psi0);
+        let (s0, c0) = trig.base();
+        Frame {
+            trig,
+            f0x: c0 * k.fx + s0 * k.fy,
+            f0y: c0 * k.fy - s0 * k.fx,
+        }
+    }
+}
+
+/// sign(u) as ±1 by the sign bit (branch-free). At u = ±0 the lateral fade is exactly 0, so
+/// the steering term vanishes there as with sign(0) = 0 (a parked vehicle's wheels push nothing).
+#[inline(always)]
+fn sign(u: f64) -> f64 {
+    1f64.copysign(u)
+}
+
+/// Which branch of the driver's clamp is active (§1): the command passes, or it is clipped at
+/// the traction/power limit or at the brake limit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Clip {
+    Free,
+    High,
+    Low,
+}
+
+/// Driver/powertrain of §1: e = v_ref − u, F_cmd = kp_drv·e + ki_drv·∫e + F_trac0 and the
+/// limits lo = −F_brake_max, hi = min(F_trac_max, P_max / max(u, 1 m/s)).
+struct Drive {
+    e: f64,
+    f_cmd: f64,
+    hi: f64,
+    lo: f64,
+}
+
+#[inline]
+fn drive(p: &CarParams, v_ref: f64, u: f64, int_err: f64) -> Drive {
+    let e = v_ref - u;
+    Drive {
+        e,
+        f_cmd: p.kp_drv * e + p.ki_drv * int_err + p.f_trac0,
+        hi: fmin(p.f_trac_max, p.p_max / fmax(u, 1.0)),
+        lo: -p.f_brake_max,
+    }
+}
+
+impl Drive {
+    /// The active branch: clipped when F_cmd lies strictly outside [lo, hi].
+    #[inline]
+    fn clip(&self) -> Clip {
+        if self.f_cmd > self.hi {
+            Clip::High
+        } else if self.f_cmd < self.lo {
+            Clip::Low
+        } else {
+            Clip::Free
+        }
+    }
+
+    /// (F_trac, d∫e/dt) on branch `c`: F_trac = F_cmd and ∫e integrates when free; F_trac
+    /// sits on the limit and the integral is frozen while clipped (conditional-integration
+    /// anti-windup, §1). On the branch of the state itself this is exactly
+    /// F_trac = clamp(F_cmd, lo, hi).
+    #[inline]
+    fn on(&self, c: Clip) -> (f64, f64) {
+        match c {
+            Clip::Free => (self.f_cmd, self.e),
+            Clip::High => (self.hi, 0.0),
+            Clip::Low => (self.lo, 0.0),
+        }
+    }
+}
+
+#[inline]
+fn clip_at(p: &CarParams, k: &Held, s: &SVector<f64, 7>) -> Clip {
+    drive(p, k.v_ref, s[3], s[6]).clip()
+}
+
+/// Right-hand side of §1 for state s = [X, Y, ψ, u, v, r, ∫e]; returns (ṡ, F_trac).
+///
+/// u̇ = (F_trac − F_rr − F_aero − F_grade + Fhx)/m + v·r, v̇ = (F_yf + F_yr + Fhy)/m − u·r,
+/// ṙ = (a1·F_yf − a2·F_yr − c_h·Fhy)/Iz, Ẋ = u cos ψ − v sin ψ, Ẏ = u sin ψ + v cos ψ, ψ̇ = r,
+/// with [Fhx, Fhy] = R(ψ)ᵀ[F_hitch_x, F_hitch_y], u_r = max(|u|, u_min),
+/// α_f = (v + a1·r)/u_r − sign(u)·δ, α_r = (v − a2·r)/u_r, F_y = −C·α·min(1, |u|/u_min)
+/// (the regularisation lets the car start from rest, the fade keeps a parked steered car put).
+///
+/// `branch`: `None` evaluates the driver's clamp at `s` (the model as written); `Some(c)`
+/// holds the branch `c`, which makes the right-hand side smooth over an RK4 sub-step.
+/// `fr` is the sub-step's heading frame (sin/cos of ψ near ψ0, the hitch force in the body
+/// frame at ψ0).
+#[inline(always)]
+fn rhs(
+    p: &CarParams,
+    k: &Held,
+    fr: &Frame,
+    s: &SVector<f64, 7>,
+    branch: Option<Clip>,
+) -> (SVector<f64, 7>, f64) {
+    let (psi, u, v, r, int_err) = (s[2], s[3], s[4], s[5], s[6]);
+    let (sd, cd) = fr.trig.offset(psi);
+    let (s0, c0) = fr.trig.base();
+    let (sn, cs) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+    let d = drive(p, k.v_ref, u, int_err);
+    let (f_trac, int_dot) = d.on(branch.unwrap_or_else(|| d.clip()));
+    let f_rr = k.f_rr0 * tanh_fast(u * (1.0 / U_RR));
+    let f_aero = k.k_aero * u * u.abs();
+    // [Fhx, Fhy] = R(ψ)ᵀF = R(d)ᵀ·(R(ψ0)ᵀF): one short rotation from the sub-step's frame
+    let fhx = fr.f0x * cd + fr.f0y * sd;
+    let fhy = fr.f0y * cd - fr.f0x * sd;
+    let ua = u.abs();
+    let inv_ur = 1.0 / fmax(ua, p.u_min);
+    let fade = fmin(ua * k.inv_u_min, 1.0);
+    let alpha_f = (v + p.a1 * r) * inv_ur - k.delta * sign(u);
+    let alpha_r = (v - p.a2 * r) * inv_ur;
+    let fyf = -p.c_af * alpha_f * fade;
+    let fyr = -p.c_ar * alpha_r * fade;
+    // (F_trac − F_rr − F_aero − F_grade + Fhx)/m + v·r, grouped so that the heading-dependent
+    // term comes last (shortest dependency chain)
+    let u_dot = fhx * k.inv_m + ((f_trac - f_rr - f_aero - k.f_grade) * k.inv_m + v * r);
+    let v_dot = (fyf + fyr + fhy) * k.inv_m - u * r;
+    let r_dot = (p.a1 * fyf - p.a2 * fyr - p.c_h * fhy) * k.inv_iz;
+    let x_dot = u * cs - v * sn;
+    let y_dot = u * sn + v * cs;
+    (
+        SVector::<f64, 7>::from([x_dot, y_dot, r, u_dot, v_dot, r_dot, int_dot]),
+        f_trac,
+    )
+}
+
+/// One RK4 step with the driver branch held at `c`, monomorphised per branch so that the
+/// right-hand side is compiled without the branch test.
+#[inline(always)]
+fn rk4_held(
+    p: &CarParams,
+    k: &Held,
+    fr: &Frame,
+    s0: &SVector<f64, 7>,
+    h: f64,
+    c: Clip,
+) -> SVector<f64, 7> {
+    match c {
+        Clip::Free => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
+            rhs(p, k, fr, s, Some(Clip::Free)).0
+        }),
+        Clip::High => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
+            rhs(p, k, fr, s, Some(Clip::High)).0
+        }),
+        Clip::Low => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
+            rhs(p, k, fr, s, Some(Clip::Low)).0
+        }),
+    }
+}
+
+/// One RK4 sub-step of length `hs` from `s0` whose driver branch is `c0`; returns the new
+/// state and its branch.
+///
+/// The clamp and the integral freeze make the right-hand side switch (∫e's derivative jumps
+/// from e ≈ (hi − ki∫e − F_trac0)/kp, up to ~1 m/s, to 0). A switch inside an RK4 step costs
+/// an O(h·e) error in ∫e — ≈ 1e-4 m·s at h = 1 ms, i.e. a lasting 0.15 N force error and a
+/// 0.1 mm position offset, far above the µm the hitch spring needs. So the sub-step is taken
+/// with the branch held; if the end state lies on another branch, the switching time is found
+/// by regula falsi on g = F_cmd − limit along the held-branch solution, and the sub-step is
+/// split there. If the split does not land on the new branch (sliding along the limit, or a
+/// jump from one limit to the other within one sub-step), the sub-step is redone with the
+/// clamp evaluated at every stage (the plain model, first-order at the switch).
+#[inline]
+fn substep(
+    p: &CarParams,
+    k: &Held,
+    s0: &SVector<f64, 7>,
+    c0: Clip,
+    hs: f64,
+) -> (SVector<f64, 7>, Clip) {
+    let fr = Frame::new(k, s0[2]);
+    let held = |s: &SVector<f64, 7>, h: f64, c: Clip| rk4_held(p, k, &fr, s, h, c);
+    let s1 = held(s0, hs, c0);
+    let c1 = clip_at(p, k, &s1);
+    if c1 == c0 {
+        return (s1, c1);
+    }
+    let limit_hi = match (c0, c1) {
+        (Clip::High, Clip::Free) | (Clip::Free, Clip::High) => Some(true),
+        (Clip::Low, Clip::Free) | (Clip::Free, Clip::Low) => Some(false),
+        _ => None,
+    };
+    if let Some(hi) = limit_hi {
+        let g = |s: &SVector<f64, 7>| {
+            let d = drive(p, k.v_ref, s[3], s[6]);
+            d.f_cmd - if hi { d.hi } else { d.lo }
+        };
+        // regula falsi on θ ∈ [0, 1] (fraction of the sub-step), g(θ=0) and g(θ=1) of opposite sign
+        let (mut t_a, mut g_a, mut t_b, mut g_b) = (0.0, g(s0), 1.0, g(&s1));
+        let mut theta = t_a;
+        let mut s_theta = *s0;
+        for _ in 0..3 {
+            let t = t_a - g_a * (t_b - t_a) / (g_b - g_a);
+            if !(0.0..=1.0).contains(&t) {
+                break;
+            }
+            theta = t;
+            s_theta = held(s0, theta * hs, c0);
+            let g_t = g(&s_theta);
+            if (g_t > 0.0) == (g_a > 0.0) {
+                (t_a, g_a) = (t, g_t);
+            } else {
+                (t_b, g_b) = (t, g_t);
+            }
+            if g_t.abs() <= 1e-9 * (1.0 + g_a.abs().max(g_b.abs())) {
+                break;
+            }
+        }
+        let s2 = held(&s_theta, (1.0 - theta) * hs, c1);
+        if clip_at(p, k, &s2) == c1 {
+            return (s2, c1);
+        }
+    }
+    let s2 = rk4_step(s0, hs, &|s: &SVector<f64, 7>| rhs(p, k, &fr, s, None).0);
+    (s2, clip_at(p, k, &s2))
+}
+
+/// Advances the car by `h` with the inputs held (§1): RK4 with `ceil(h/h_int)` equal sub-steps
+/// (landing exactly on t + h), switches of the driver's clamp located inside a sub-step (see
+/// [`substep`]). Never touches `x`. Errors: a non-finite input or `h` (named), or a non-finite
+/// resulting state (the first offending state named: x, y, psi, vx, vy, r, int_err).
+pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarState, NonFinite> {
+    if !(h.is_finite() && h >= 0.0) {
+        return Err(NonFinite { what: "h" });
+    }
+    if !all_finite(&[u.delta, u.v_ref, u.f_hitch_x, u.f_hitch_y]) {
+        finite(&[
+            ("delta", u.delta),
+            ("v_ref", u.v_ref),
+            ("F_hitch_x", u.f_hitch_x),
+            ("F_hitch_y", u.f_hitch_y),
+        ])?;
+    }
+    let k = Held::new(p, u);
+    let n = substeps(h, p.h_int);
+    let mut s = x.to_vector();
+    if n > 0 {
+        let hs = h / n as f64;
+        let mut c = clip_at(p, &k, &s);
+        for _ in 0..n {
+            (s, c) = substep(p, &k, &s, c, hs);
+        }
+    }
+    if !all_finite(s.as_slice()) {
+        finite(&[
+            ("x", s[0]),
+            ("y", s[1]),
+            ("psi", s[2]),
+            ("vx", s[3]),
+            ("vy", s[4]),
+            ("r", s[5]),
+            ("int_err", s[6]),
+        ])?;
+    }
+    Ok(CarState::from_vector(&s))
+}
+
+/// Outputs of §5 at state `x` with inputs `u`. Hitch ball p_h = (X, Y) − c_h(cos ψ, sin ψ),
+/// v_h = (Ẋ, Ẏ) − c_h·r·(−sin ψ, cos ψ); speed = √(u² + v²); F_trac from the driver law;
+/// ax = u̇ of the right-hand side.
+///
+/// Direct feed-through (for ModelStructure): `ax` depends on `F_hitch_x`, `F_hitch_y` and
+/// `v_ref` (through F_trac) — not on `delta`, which the linear bicycle's u̇ does not contain
+/// (declaring it is harmless); `F_trac` depends on `v_ref`. All else is a function of state.
+pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
+    let k = Held::new(p, u);
+    let (d, f_trac) = rhs(p, &k, &Frame::new(&k, x.psi), &x.to_vector(), None);
+    let (sn, cs) = sin_cos(x.psi);
+    CarOutputs {
+        x: x.x,
+        y: x.y,
+        psi: x.psi,
+        vx: x.u,
+        vy: x.v,
+        r: x.r,
+        hitch_x: x.x - p.c_h * cs,
+        hitch_y: x.y - p.c_h * sn,
+        hitch_vx: d[0] + p.c_h * x.r * sn,
+        hitch_vy: d[1] - p.c_h * x.r * cs,
+        speed: x.u.hypot(x.v),
+        f_trac,
+        ax: d[3],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(p: &CarParams, s0: CarState, i: &CarInputs, h: f64, t_end: f64) -> CarState {
+        let n = (t_end / h).round() as usize;
+        let mut s = s0;
+        for _ in 0..n {
+            s = step(p, &s, i, h).unwrap();
+        }
+        s
+    }
+
+    #[test]
+    fn defaults_are_valid_and_understeer_gradient_is_0_003() {
+        let p = CarParams::default();
+        p.validate().unwrap();
+        assert!((p.understeer_gradient() - 0.003).abs() < 1e-12);
+    }
+
+    #[test]
+    fn steady_yaw_rate_gain_matches_bicycle_formula() {
+        let l = 2.5;
+        let delta = 0.01;
+        for &speed in &[5.0, 10.0, 20.0, 30.0] {
+            let mut p = CarParams {
+                v0: speed,
+                ..CarParams::default()
+            };
+            p.f_trac0 = p.road_load(speed); // trimmed: the driver starts at its steady force
+            let i = CarInputs {
+                delta,
+                v_ref: speed,
+                ..CarInputs::default()
+            };
+            let s = run(&p, CarState::initial(&p), &i, 1e-3, 40.0);
+            let expected = speed / (l + p.understeer_gradient() * speed * speed);
+            let gain = s.r / delta;
+            let err = (gain - expected).abs() / expected;
+            eprintln!("yaw gain at {speed} m/s: {gain:.6} vs {expected:.6} (rel. error {err:.2e}), u = {:.6}", s.u);
+            assert!(err < 0.01, "speed {speed}: gain {gain} vs {expected}");
+            // tighter than the brief's 1 %: the model is exactly linear once u = v_ref
+            assert!(err < 1e-4, "speed {speed}: rel. error {err}");
+            assert!(
+                (s.u - speed).abs() < 1e-3,
+                "driver holds the speed: {}",
+                s.u
+            );
+        }
+    }
+
+    /// First crossing of `level` by u, linearly interpolated, with the time series' peak.
+    fn full_throttle(
+        p: &CarParams,
+        v_ref: f64,
+        t_end: f64,
+        level: f64,
+    ) -> (Option<f64>, f64, CarState) {
+        let h = 1e-3;
+        let i = CarInputs {
+            v_ref,
+            ..CarInputs::default()
+        };
+        let mut s = CarState::initial(p);
+        let mut cross = None;
+        let mut peak = s.u;
+        for k in 0..(t_end / h).round() as usize {
+            let next = step(p, &s, &i, h).unwrap();
+            if cross.is_none() && s.u < level && next.u >= level {
+                cross = Some(k as f64 * h + h * (level - s.u) / (next.u - s.u));
+            }
+            peak = peak.max(next.u);
+            s = next;
+        }
+        (cross, peak, s)
+    }
+
+    #[test]
+    fn car_alone_full_throttle_0_60_mph_in_10_s() {
+        let p = CarParams::default();
+        let (t60, peak, s) = full_throttle(&p, 40.0, 60.0, 26.8224);
+        let t60 = t60.expect("reaches 60 mph");
+        eprintln!(
+            "0-60 mph {t60:.3} s; u(60 s) = {:.4} m/s, peak {peak:.4}",
+            s.u
+        );
+        assert!((t60 - 10.0).abs() <= 0.5, "0-60 mph in {t60} s");
+        // v_ref = 40 m/s is reachable (top speed ≈ 51 m/s): the driver settles on it
+        assert!(
+            (s.u - 40.0).abs() < 0.01 && peak < 40.5,
+            "u = {}, peak {peak}",
+            s.u
+        );
+        assert!(s.y == 0.0 && s.psi == 0.0 && s.v == 0.0);
+    }
+
+    #[test]
+    fn top_speed_is_plausible_and_power_limited() {
+        let p = CarParams::default();
+        let (_, _, s) = full_throttle(&p, 100.0, 400.0, 1e9);
+        // analytic: P_max/u = road load (bisection)
+        let (mut lo, mut hi) = (10.0, 100.0);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if p.p_max / mid > p.road_load(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        eprintln!(
+            "top speed {:.4} m/s ({:.1} km/h), analytic {lo:.4}",
+            s.u,
+            s.u * 3.6
+        );
+        assert!((s.u - lo).abs() < 0.05, "top speed {} vs {lo}", s.u);
+        assert!((45.0..60.0).contains(&s.u), "top speed {} m/s", s.u);
+        let o = outputs(
+            &p,
+            &s,
+            &CarInputs {
+                v_ref: 100.0,
+                ..CarInputs::default()
+            },
+        );
+        assert!(
+            (o.f_trac - p.p_max / s.u).abs() < 1e-9,
+            "on the power limit: {}",
+            o.f_trac
+        );
+        assert_eq!(s.int_err, 0.0, "integral frozen while clipped all the way");
+    }
+
+    #[test]
+    fn parked_steered_car_stays_put() {
+        let p = CarParams::default();
+        let i = CarInputs {
+            delta: 7f64.to_radians(),
+            v_ref: 0.0,
+            ..CarInputs::default()
+        };
+        let s0 = CarState::initial(&p);
+        let s = run(&p, s0, &i, 1e-3, 5.0);
+        let o0 = outputs(&p, &s0, &i);
+        let o = outputs(&p, &s, &i);
+        let d_cg = (s.x - s0.x).hypot(s.y - s0.y);
+        let d_ball = (o.hitch_x - o0.hitch_x).hypot(o.hitch_y - o0.hitch_y);
+        assert!(
+            d_cg < 1e-3 && d_ball < 1e-3,
+            "moved {d_cg} m (ball {d_ball} m)"
+        );
+    }
+
+    #[test]
+    fn reversing_from_rest_is_finite_and_steers_the_right_way() {
+        let p = CarParams::default();
+        let delta = 0.05;
+        let i = CarInputs {
+            delta,
+            v_ref: -4.0,
+            ..CarInputs::default()
+        };
+        let s = run(&p, CarState::initial(&p), &i, 1e-3, 30.0);
+        assert!((s.u + 4.0).abs() < 1e-3, "u = {}", s.u);
+        // reversing with left lock yaws clockwise: kinematic r = u·δ/L, linear-tyre correction small at 4 m/s
+        let kin = -4.0 * delta / p.wheelbase();
+        assert!(
+            s.r < 0.0 && ((s.r - kin) / kin).abs() < 0.1,
+            "r = {} vs kinematic {kin}",
+            s.r
+        );
+        // forward and back through zero repeatedly
+        let mut s = CarState::initial(&p);
+        for k in 0..20 {
+            let v_ref = if k % 2 == 0 { 3.0 } else { -3.0 };
+            s = run(
+                &p,
+                s,
+                &CarInputs {
+                    delta: 0.1,
+                    v_ref,
+                    ..CarInputs::default()
+                },
+                1e-3,
+                2.0,
+            );
+        }
+        let o = outputs(&p, &s, &CarInputs::default());
+        assert!(o.x.is_finite() && o.ax.is_finite() && o.f_trac.is_finite());
+    }
+
+    #[test]
+    fn outputs_are_consistent_with_the_state() {
+        let p = CarParams {
+            c_h: 2.5,
+            ..CarParams::default()
+        };
+        let s = CarState {
+            x: 3.0,
+            y: -1.0,
+            psi: 0.7,
+            u: 12.0,
+            v: 0.3,
+            r: 0.2,
+            int_err: 0.1,
+        };
+        let i = CarInputs {
+            delta: 0.02,
+            v_ref: 12.5,
+            f_hitch_x: -300.0,
+            f_hitch_y: 50.0,
+        };
+        let o = outputs(&p, &s, &i);
+        assert!((o.hitch_x - (3.0 - 2.5 * 0.7f64.cos())).abs() < 1e-12);
+        assert!((o.hitch_y - (-1.0 - 2.5 * 0.7f64.sin())).abs() < 1e-12);
+        assert!((o.speed - (144.0f64 + 0.09).sqrt()).abs() < 1e-12);
+        // hitch velocity by finite difference of the hitch position along the motion
+        let dt = 1e-6;
+        let s2 = step(&p, &s, &i, dt).unwrap();
+        let o2 = outputs(&p, &s2, &i);
+        assert!(((o2.hitch_x - o.hitch_x) / dt - o.hitch_vx).abs() < 1e-4);
+        assert!(((o2.hitch_y - o.hitch_y) / dt - o.hitch_vy).abs() < 1e-4);
+        assert!(((s2.u - s.u) / dt - o.ax).abs() < 1e-4, "ax = u̇");
+        // F_trac = driver law (unclipped here), ax = (F_trac − RL + Fhx)/m + v r
+        let f_cmd = p.kp_drv * 0.5 + p.ki_drv * 0.1;
+        assert!((o.f_trac - f_cmd).abs() < 1e-9);
+        let fhx = 0.7f64.cos() * -300.0 + 0.7f64.sin() * 50.0;
+        let ax = (f_cmd - p.road_load(12.0) + fhx) / p.m + 0.3 * 0.2;
+        assert!((o.ax - ax).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hitch_force_rotates_into_body_frame() {
+        // heading north (ψ = π/2), a pull towards −Y is a pure rearward body force
+        let p = CarParams::default();
+        let s = CarState {
+            psi: std::f64::consts::FRAC_PI_2,
+            u: 10.0,
+            ..CarState::initial(&p)
+        };
+        let i0 = CarInputs {
+            v_ref: 10.0,
+            ..CarInputs::default()
+        };
+        let i1 = CarInputs {
+            f_hitch_y: -1200.0,
+            ..i0
+        };
+        let d = outputs(&p, &s, &i1).ax - outputs(&p, &s, &i0).ax;
+        assert!((d + 1.0).abs() < 1e-12, "Δax = {d}");
+        // a lateral force at the ball (behind the CG) yaws the car the other way
+        let i2 = CarInputs {
+            f_hitch_x: 1000.0,
+            ..i0
+        }; // ground +X = body right (−y) at ψ = π/2
+        let s2 = step(&p, &s, &i2, 0.01).unwrap();
+        assert!(
+            s2.r > 0.0,
+            "force to the right behind the CG yaws left: r = {}",
+            s2.r
+        );
+    }
+
+    #[test]
+    fn anti_windup_freezes_integral_only_while_clipped() {
+        let p = CarParams::default();
+        let s = CarState {
+            u: 10.0,
+            ..CarState::initial(&p)
+        };
+        // small error: not clipped, integral grows at the error rate
+        let s1 = step(
+            &p,
+            &s,
+            &CarInputs {
+                v_ref: 10.1,
+                ..CarInputs::default()
+            },
+            0.01,
+        )
+        .unwrap();
+        assert!((s1.int_err - 0.001).abs() < 1e-5, "{}", s1.int_err);
+        // big error: clipped at F_trac_max, integral frozen exactly
+        let s2 = step(
+            &p,
+            &s,
+            &CarInputs {
+                v_ref: 30.0,
+                ..CarInputs::default()
+            },
+            0.01,
+        )
+        .unwrap();
+        assert_eq!(s2.int_err, 0.0);
+        let o = outputs(
+            &p,
+            &s,
+            &CarInputs {
+                v_ref: 30.0,
+                ..CarInputs::default()
+            },
+        );
+        assert_eq!(o.f_trac, p.f_trac_max);
+        let o = outputs(
+            &p,
+            &CarState { u: 30.0, ..s },
+            &CarInputs {
+                v_ref: 40.0,
+                ..CarInputs::default()
+            },
+        );
+        assert_eq!(o.f_trac, p.p_max / 30.0);
+        let o = outputs(
+            &p,
+            &s,
+            &CarInputs {
+                v_ref: 0.0,
+                ..CarInputs::default()
+            },
+        );
+        assert_eq!(o.f_trac, -p.f_brake_max);
+        // trim: at v_ref = u with zero integral the command is F_trac0
+        let pt = CarParams {
+            f_trac0: 250.0,
+            ..p
+        };
+        let o = outputs(
+            &pt,
+            &s,
+            &CarInputs {
+                v_ref: 10.0,
+                ..CarInputs::default()
+            },
+        );
+        assert_eq!(o.f_trac, 250.0);
+    }
+
+    #[test]
+    fn grade_pulls_back() {
+        let p = CarParams {
+            grade: 0.05f64.atan(),
+            ..CarParams::default()
+        };
+        let s = CarState {
+            u: 20.0,
+            ..CarState::initial(&p)
+        };
+        let i = CarInputs {
+            v_ref: 20.0,
+            ..CarInputs::default()
+        };
+        let o = outputs(&p, &s, &i);
+        let expect = -p.road_load(20.0) / p.m;
+        assert!((o.ax - expect).abs() < 1e-12);
+        assert!(o.ax < -0.49 * G * 0.1, "ax {}", o.ax);
+    }
+
+    /// Results at communication steps 0.1 ms, 1 ms, 10 ms (h_int = 1 ms) of a steered run
+    /// with a constant hitch drag agree: the only difference is the RK4 sub-step (0.1 vs 1 ms).
+    #[test]
+    fn converges_in_the_communication_step() {
+        let p = CarParams {
+            v0: 15.0,
+            ..CarParams::default()
+        };
+        let i = CarInputs {
+            delta: 0.03,
+            v_ref: 20.0,
+            f_hitch_x: -400.0,
+            f_hitch_y: 100.0,
+        };
+        let a = run(&p, CarState::initial(&p), &i, 1e-4, 5.0);
+        let b = run(&p, CarState::initial(&p), &i, 1e-3, 5.0);
+        let c = run(&p, CarState::initial(&p), &i, 1e-2, 5.0);
+        let d_ab = (a.x - b.x).hypot(a.y - b.y);
+        let d_bc = (b.x - c.x).hypot(b.y - c.y);
+        eprintln!("car h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m");
+        assert!(d_ab < 1e-7, "{d_ab}");
+        assert!(d_bc < 1e-9, "{d_bc}"); // both use 1 ms sub-steps: identical up to rounding
+        assert!(
+            (a.psi - b.psi).abs() < 1e-9 && (a.u - b.u).abs() < 1e-8 && (a.r - b.r).abs() < 1e-8
+        );
+    }
+
+    /// The accuracy argument for h_int = 1 ms: against a 0.1 ms reference, with inputs that
+    /// change every 1 ms communication step (slalom at low and high speed), positions agree to
+    /// better than 1 µm after 10 s (1 µm ≈ 0.2 N in the hitch spring).
+    #[test]
+    fn h_int_default_is_micrometre_accurate() {
+        for &speed in &[3.0, 25.0] {
+            let fine = CarParams {
+                v0: speed,
+                h_int: 1e-4,
+                ..CarParams::default()
+            };
+            let dflt = CarParams {
+                h_int: H_INT_DEFAULT,
+                ..fine
+            };
+            let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
+            let mut worst: f64 = 0.0;
+            for k in 0..10_000 {
+                let t = k as f64 * 1e-3;
+                let i = CarInputs {
+                    delta: 0.05 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
+                    v_ref: speed + 1.0,
+                    f_hitch_x: -300.0,
+                    f_hitch_y: 200.0 * (3.0 * t).sin(),
+                };
+                a = step(&fine, &a, &i, 1e-3).unwrap();
+                b = step(&dflt, &b, &i, 1e-3).unwrap();
+                worst = worst.max((a.x - b.x).hypot(a.y - b.y));
+            }
+            eprintln!(
+                "car h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m"
+            );
+            assert!(worst < 1e-6, "{speed} m/s: {worst} m");
+        }
+    }
+
+    /// The same with the driver's clamp switching: the paper's 0–60 run (v_ref ramps at
+    /// 2.68 m/s² to 27 m/s, then holds; clipped on the traction and power limits and released
+    /// again) and a brake to rest, with a hitch drag. Switches are located inside the sub-step,
+    /// so the 1 ms solution stays within 1 µm of the 0.1 ms one.
+    #[test]
+    fn h_int_default_is_micrometre_accurate_through_driver_switches() {
+        let fine = CarParams {
+            h_int: 1e-4,
+            ..CarParams::default()
+        };
+        let dflt = CarParams {
+            h_int: H_INT_DEFAULT,
+            ..fine
+        };
+        let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
+        let (mut worst, mut switches, mut last): (f64, usize, Option<Clip>) = (0.0, 0, None);
+        for k in 0..40_000 {
+            let t = k as f64 * 1e-3;
+            let v_ref = if t < 25.0 { (2.68 * t).min(27.0) } else { 0.0 };
+            let i = CarInputs {
+                delta: 0.01,
+                v_ref,
+                f_hitch_x: -250.0,
+                f_hitch_y: 0.0,
+            };
+            a = step(&fine, &a, &i, 1e-3).unwrap();
+            b = step(&dflt, &b, &i, 1e-3).unwrap();
+            worst = worst.max((a.x - b.x).hypot(a.y - b.y));
+            let c = drive(&dflt, v_ref, b.u, b.int_err).clip();
+            if last.is_some_and(|l| l != c) {
+                switches += 1;
+            }
+            last = Some(c);
+        }
+        eprintln!("car 0-60 ramp + brake, h_int 1 ms vs 0.1 ms: worst position difference {worst:.3e} m, {switches} clamp switches");
+        assert!(switches >= 2, "the run must exercise the clamp: {switches}");
+        assert!(worst < 1e-6, "{worst} m");
+        assert!(b.u.abs() < 0.05, "braked to rest: {}", b.u);
+    }
+
+    #[test]
+    fn validate_names_the_parameter() {
+        let d = CarParams::default();
+        let cases: [(CarParams, &str); 12] = [
+            (CarParams { m: 0.0, ..d }, "m"),
+            (CarParams { iz: -1.0, ..d }, "Iz"),
+            (CarParams { a1: f64::NAN, ..d }, "a1"),
+            (CarParams { c_af: -1.0, ..d }, "C_af"),
+            (
+                CarParams {
+                    c_ar: f64::INFINITY,
+                    ..d
+                },
+                "C_ar",
+            ),
+            (CarParams { p_max: -1.0, ..d }, "P_max"),
+            (CarParams { cda: -0.1, ..d }, "CdA"),
+            (CarParams { u_min: 0.0, ..d }, "u_min"),
+            (CarParams { grade: 1.6, ..d }, "grade"),
+            (CarParams { h_int: 0.0, ..d }, "h_int"),
+            (CarParams { h_int: 0.1, ..d }, "h_int"),
+            (CarParams { v0: f64::NAN, ..d }, "v0"),
+        ];
+        for (p, name) in cases {
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.name, name, "{e}");
+            assert!(e.to_string().contains(name));
+        }
+    }
+
+    #[test]
+    fn non_finite_is_an_error_naming_the_quantity() {
+        let p = CarParams {
+            v0: 10.0,
+            ..CarParams::default()
+        };
+        let s = CarState::initial(&p);
+        let i = CarInputs {
+            f_hitch_x: f64::NAN,
+            ..CarInputs::default()
+        };
+        assert_eq!(step(&p, &s, &i, 1e-3).unwrap_err().what, "F_hitch_x");
+        assert_eq!(
+            step(&p, &s, &CarInputs::default(), f64::NAN)
+                .unwrap_err()
+                .what,
+            "h"
+        );
+        // a blow-up: a force of 1e300 N overflows the state
+        let i = CarInputs {
+            f_hitch_y: 1e300,
+            ..CarInputs::default()
+        };
+        let e = step(&p, &s, &i, 1.0).unwrap_err();
+        assert!(
+            ["x", "y", "psi", "vx", "vy", "r", "int_err"].contains(&e.what),
+            "{e}"
+        );
+        let bad = CarState { r: f64::NAN, ..s };
+        assert!(step(&p, &bad, &CarInputs::default(), 1e-3).is_err());
+        // the caller's state is untouched and h = 0 is the identity
+        assert_eq!(step(&p, &s, &CarInputs::default(), 0.0).unwrap(), s);
+    }
+
+    /// `cargo test --release --lib physics::car -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn bench_step() {
+        let p = CarParams {
+            v0: 20.0,
+            ..CarParams::default()
+        };
+        let i = CarInputs {
+            delta: 0.02,
+            v_ref: 20.0,
+            f_hitch_x: -200.0,
+            f_hitch_y: 10.0,
+        };
+        let mut s = CarState::initial(&p);
+        let n: usize = std::env::var("BENCH_N")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(2_000_000);
+        // thread CPU time, so that a loaded machine (time slicing) does not inflate the figure
+        let cpu = || {
+            let mut ts = libc::timespec {
+                tv_sec: 0,
+                tv_nsec: 0,
+            };
+            // SAFETY: valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID is always available on Linux
+            unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+            ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+        };
+        let t0 = cpu();
+        let w0 = std::time::Instant::now();
+        for _ in 0..n {
+            s = step(&p, std::hint::black_box(&s), std::hint::black_box(&i), 1e-3).unwrap();
+        }
+        let ns = (cpu() - t0) * 1e9 / n as f64;
+        let wall = w0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        eprintln!(
+            "car step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
+            s.x
+        );
+    }
+}

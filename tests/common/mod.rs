@@ -158,6 +158,21 @@ pub fn stimulate(fmu: &Fmu, inst: &mut InstanceCS, t: f64) {
             inst.set_real(&fmu.vrs(&["tau_cmd", "omega_wheel"]), &[tau, omega]).expect("set motor inputs");
             inst.set_boolean(&[fmu.vr("enable")], &[1]).expect("set enable");
         }
+        "car" => {
+            // Accelerating from rest, weaving, pulled back by a trailer-like hitch force.
+            let delta = 0.03 * (1.5 * t).sin();
+            inst.set_real(&fmu.vrs(&["delta", "v_ref", "F_hitch_x", "F_hitch_y"]), &[delta, 15.0, -250.0, 30.0 * t.sin()])
+                .expect("set car inputs");
+        }
+        "trailer" => {
+            // Driven from rest, steered by a weaving drawbar, pushed and pulled at the coupler.
+            let delta_t = 0.05 * (2.0 * t).sin();
+            inst.set_real(
+                &fmu.vrs(&["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"]),
+                &[300.0 + 200.0 * (3.0 * t).sin(), 100.0, -40.0 * t.cos(), delta_t],
+            )
+            .expect("set trailer inputs");
+        }
         "hitch" => {
             // The car pulls the trailer at 10 m/s through a stretch that wobbles, the car
             // weaves, and the drive's limits bind now and then.

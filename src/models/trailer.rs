@@ -1,0 +1,127 @@
+//! The trailer FMU (modelIdentifier `trailer`): physics.md §2 bound to its variable table.
+
+use serde::{Deserialize, Serialize};
+
+use crate::fmi2::model::{Model, ModelInfo};
+use crate::fmi2::table::{RealVar, Table};
+use crate::physics::trailer::{self, TrailerInputs, TrailerOutputs, TrailerParams, TrailerState};
+use crate::real;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Trailer {
+    p: TrailerParams,
+    u: TrailerInputs,
+    x: TrailerState,
+    y: TrailerOutputs,
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "trailer",
+    model_name: "PoweredTrailer.Trailer",
+    description: "Three-wheel trailer with a single steered and driven front wheel (3 DOF + pose): load transfer onto \
+                  the drive wheel, traction limit, drawbar steering, rotating drive inertia (physics.md §2)",
+    default_step: 1e-3,
+    default_stop_time: 10.0,
+    equations_html: r#"<p>Geometry (paper Table 1): front wheel at body (+a, 0), coupler at (+a+f, 0), rear axle at (−b, 0). The front wheel is steered by the drawbar: its angle relative to the body is the input δ<sub>t</sub>.</p>
+<p>Drive-wheel load: W<sub>f</sub> = (m·g·cos θ·b − h·(F<sub>d</sub> − F<sub>rr</sub>))/(a + b), clamped to [0, m·g], solved in closed form at the friction limit;
+drive force F<sub>d</sub> = clamp(τ<sub>wheel</sub>/r<sub>w</sub>, −μ·W<sub>f</sub>, μ·W<sub>f</sub>); F_drive_max = μ·(m·g·b·cos θ + h·F<sub>rr</sub>)/(a + b + μ·h).</p>
+<p>Tyres: u<sub>r</sub> = max(|u|, u<sub>min</sub>), α<sub>f</sub> = (v + a·r)/u<sub>r</sub> − sign(u)·δ<sub>t</sub>, α<sub>r</sub> = (v − b·r)/u<sub>r</sub>, F<sub>yf</sub> = −C<sub>f</sub>α<sub>f</sub>, F<sub>yr</sub> = −C<sub>r</sub>α<sub>r</sub>, faded below u<sub>min</sub>.
+Longitudinal mass m<sub>x</sub> = m + J_drive/r<sub>w</sub>².</p>
+<p>u̇ = (m·v·r + F<sub>d</sub> cos δ<sub>t</sub> − F<sub>yf</sub> sin δ<sub>t</sub> − F<sub>rr</sub> − F<sub>aero</sub> − F<sub>grade</sub> + F<sub>hx</sub>)/m<sub>x</sub>;
+v̇ = −u·r + (F<sub>d</sub> sin δ<sub>t</sub> + F<sub>yf</sub> cos δ<sub>t</sub> + F<sub>yr</sub> + F<sub>hy</sub>)/m;
+ṙ = (a·(F<sub>d</sub> sin δ<sub>t</sub> + F<sub>yf</sub> cos δ<sub>t</sub>) − b·F<sub>yr</sub> + (a+f)·F<sub>hy</sub>)/I<sub>z</sub>; pose as the car.</p>
+<p>Wheel speed (rolling): ω<sub>wheel</sub> = (u cos δ<sub>t</sub> + (v + a·r) sin δ<sub>t</sub>)/r<sub>w</sub>. Classic RK4 with internal step h_int.</p>"#,
+};
+
+static REALS: &[RealVar<Trailer>] = &[
+    real!(0, "tau_wheel", Input, "N.m", "Drive torque at the front wheel", m => m.u.tau_wheel),
+    real!(1, "F_hitch_x", Input, "N", "Hitch force on the trailer at its coupler, ground X", m => m.u.f_hitch_x),
+    real!(2, "F_hitch_y", Input, "N", "Hitch force on the trailer at its coupler, ground Y", m => m.u.f_hitch_y),
+    real!(3, "delta_t", Input, "rad", "Front-wheel angle relative to the trailer body (set by the drawbar)", m => m.u.delta_t),
+    real!(4, "x", Output, "m", "CG position, ground X", m => m.y.x),
+    real!(5, "y", Output, "m", "CG position, ground Y", m => m.y.y),
+    real!(6, "psi", Output, "rad", "Heading (yaw angle)", m => m.y.psi),
+    real!(7, "vx", Output, "m/s", "Body-frame longitudinal speed u", m => m.y.vx),
+    real!(8, "vy", Output, "m/s", "Body-frame lateral speed v", m => m.y.vy),
+    real!(9, "r", Output, "rad/s", "Yaw rate", m => m.y.r),
+    real!(10, "tongue_x", Output, "m", "Coupler position, ground X", m => m.y.tongue_x),
+    real!(11, "tongue_y", Output, "m", "Coupler position, ground Y", m => m.y.tongue_y),
+    real!(12, "tongue_vx", Output, "m/s", "Coupler velocity, ground X", m => m.y.tongue_vx),
+    real!(13, "tongue_vy", Output, "m/s", "Coupler velocity, ground Y", m => m.y.tongue_vy),
+    real!(14, "omega_wheel", Output, "rad/s", "Drive-wheel angular speed (rolling without slip)", m => m.y.omega_wheel,
+        depends = ["delta_t"]),
+    real!(15, "F_drive", Output, "N", "Drive force along the wheel after the traction limit", m => m.y.f_drive,
+        depends = ["tau_wheel"]),
+    real!(16, "W_front", Output, "N", "Normal load on the drive wheel", m => m.y.w_front, depends = ["tau_wheel"]),
+    real!(17, "F_drive_max", Output, "N", "Traction limit of the drive wheel when driving", m => m.y.f_drive_max),
+    real!(18, "ax", Output, "m/s2", "Body-frame longitudinal acceleration du/dt", m => m.y.ax,
+        depends = ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"]),
+    real!(19, "m", Parameter, "kg", "Mass (paper: loaded 1500, unloaded 1000)", m => m.p.m, min = 0.0),
+    real!(20, "Iz", Parameter, "kg.m2", "Yaw moment of inertia", m => m.p.iz, min = 0.0),
+    real!(21, "l", Parameter, "m", "Body length", m => m.p.l, min = 0.0),
+    real!(22, "b_w", Parameter, "m", "Rear track width", m => m.p.b_w, min = 0.0),
+    real!(23, "a", Parameter, "m", "CG to front (drive) wheel", m => m.p.a, min = 0.0),
+    real!(24, "b", Parameter, "m", "CG to rear axle", m => m.p.b, min = 0.0),
+    real!(25, "f", Parameter, "m", "Front wheel centre to coupler", m => m.p.f, min = 0.0),
+    real!(26, "h", Parameter, "m", "CG height", m => m.p.h, min = 0.0),
+    real!(27, "r_w", Parameter, "m", "Drive-wheel radius", m => m.p.r_w, min = 0.0),
+    real!(28, "C_f", Parameter, "N/rad", "Front-wheel cornering stiffness", m => m.p.c_f, min = 0.0),
+    real!(29, "C_r", Parameter, "N/rad", "Rear-axle cornering stiffness", m => m.p.c_r, min = 0.0),
+    real!(30, "mu", Parameter, "1", "Tyre-road friction coefficient", m => m.p.mu, min = 0.0),
+    real!(31, "Crr", Parameter, "1", "Rolling-resistance coefficient", m => m.p.crr, min = 0.0),
+    real!(32, "Cd", Parameter, "1", "Drag coefficient", m => m.p.cd, min = 0.0),
+    real!(33, "A", Parameter, "m2", "Frontal area", m => m.p.area, min = 0.0),
+    real!(34, "rho", Parameter, "kg/m3", "Air density", m => m.p.rho, min = 0.0),
+    real!(35, "J_drive", Parameter, "kg.m2", "Inertia of wheel, gear and rotor referred to the wheel", m => m.p.j_drive, min = 0.0),
+    real!(36, "u_min", Parameter, "m/s", "Slip-angle regularisation speed (and lateral-force fade)", m => m.p.u_min, min = 0.0),
+    real!(37, "grade", Parameter, "rad", "Road grade, uphill positive", m => m.p.grade, min = -1.5, max = 1.5),
+    real!(38, "x0", Parameter, "m", "Initial CG position, ground X", m => m.p.x0),
+    real!(39, "y0", Parameter, "m", "Initial CG position, ground Y", m => m.p.y0),
+    real!(40, "psi0", Parameter, "rad", "Initial heading", m => m.p.psi0),
+    real!(41, "v0", Parameter, "m/s", "Initial longitudinal speed", m => m.p.v0),
+    real!(42, "h_int", Parameter, "s", "Internal RK4 step (the communication step is split into equal sub-steps of at most h_int)", m => m.p.h_int, min = 0.0, max = 0.01),
+];
+
+static TABLE: Table<Trailer> = Table { reals: REALS, integers: &[], booleans: &[] };
+
+impl Model for Trailer {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn table() -> &'static Table<Self> {
+        &TABLE
+    }
+
+    fn new() -> Self {
+        let p = TrailerParams::default();
+        let u = TrailerInputs::default();
+        let x = TrailerState::initial(&p);
+        Trailer { p, u, x, y: trailer::outputs(&p, &x, &u) }
+    }
+
+    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
+        self.p.validate().map_err(|e| e.to_string())?;
+        self.x = TrailerState::initial(&self.p);
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        self.x = trailer::step(&self.p, &self.x, &self.u, h).map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) {
+        self.y = trailer::outputs(&self.p, &self.x, &self.u);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_consistent() {
+        TABLE.check().unwrap();
+    }
+}

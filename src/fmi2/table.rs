@@ -184,18 +184,13 @@ impl<M> Table<M> {
             if units::find(v.unit).is_none() {
                 return Err(format!("{} has unit {:?}, which units::UNITS does not define", v.meta.name, v.unit));
             }
-            if v.meta.kind.is_output() == v.set.is_some() {
-                return Err(format!("{}: outputs have no setter, everything else has one", v.meta.name));
-            }
         }
-        for v in self.integers {
-            if v.meta.kind.is_output() == v.set.is_some() {
-                return Err(format!("{}: outputs have no setter, everything else has one", v.meta.name));
-            }
-        }
-        for v in self.booleans {
-            if v.meta.kind.is_output() == v.set.is_some() {
-                return Err(format!("{}: outputs have no setter, everything else has one", v.meta.name));
+        let setters = (self.reals.iter().map(|v| (&v.meta, v.set.is_some())))
+            .chain(self.integers.iter().map(|v| (&v.meta, v.set.is_some())))
+            .chain(self.booleans.iter().map(|v| (&v.meta, v.set.is_some())));
+        for (meta, has_setter) in setters {
+            if meta.kind.is_output() == has_setter {
+                return Err(format!("{}: outputs have no setter, everything else has one", meta.name));
             }
         }
         Ok(())

@@ -1,19 +1,17 @@
 //! The car FMU (modelIdentifier `car`): physics.md §1 bound to its variable table.
 
-use serde::{Deserialize, Serialize};
-
-use crate::fmi2::model::{Model, ModelInfo};
+use super::bound::{Bound, Physics};
+use crate::fmi2::model::ModelInfo;
 use crate::fmi2::table::{RealVar, Table};
 use crate::physics::car::{self, CarInputs, CarOutputs, CarParams, CarState};
+use crate::physics::{NonFinite, ParamError};
 use crate::real;
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Car {
-    p: CarParams,
-    u: CarInputs,
-    x: CarState,
-    y: CarOutputs,
-}
+/// The car physics as the binding sees it; the FMU's model is [`Car`].
+#[derive(Debug, Clone)]
+pub struct CarPhysics;
+
+pub type Car = Bound<CarPhysics>;
 
 static INFO: ModelInfo = ModelInfo {
     model_identifier: "car",
@@ -81,35 +79,29 @@ static REALS: &[RealVar<Car>] = &[
 
 static TABLE: Table<Car> = Table { reals: REALS, integers: &[], booleans: &[] };
 
-impl Model for Car {
+impl Physics for CarPhysics {
+    type Params = CarParams;
+    type Inputs = CarInputs;
+    type State = CarState;
+    type Outputs = CarOutputs;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
-
-    fn table() -> &'static Table<Self> {
+    fn table() -> &'static Table<Car> {
         &TABLE
     }
-
-    fn new() -> Self {
-        let p = CarParams::default();
-        let u = CarInputs::default();
-        let x = CarState::initial(&p);
-        Car { p, u, x, y: car::outputs(&p, &x, &u) }
+    fn validate(p: &CarParams) -> Result<(), ParamError> {
+        p.validate()
     }
-
-    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.p.validate().map_err(|e| e.to_string())?;
-        self.x = CarState::initial(&self.p);
-        Ok(())
+    fn initial(p: &CarParams) -> CarState {
+        CarState::initial(p)
     }
-
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        self.x = car::step(&self.p, &self.x, &self.u, h).map_err(|e| e.to_string())?;
-        Ok(())
+    fn step(p: &CarParams, x: &CarState, u: &CarInputs, _t: f64, h: f64) -> Result<CarState, NonFinite> {
+        car::step(p, x, u, h)
     }
-
-    fn update_outputs(&mut self) {
-        self.y = car::outputs(&self.p, &self.x, &self.u);
+    fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
+        car::outputs(p, x, u)
     }
 }
 

@@ -1,19 +1,17 @@
 //! The hitch + controller FMU (modelIdentifier `hitch`): physics.md §4 bound to its table.
 
-use serde::{Deserialize, Serialize};
-
-use crate::fmi2::model::{Model, ModelInfo};
+use super::bound::{Bound, Physics};
+use crate::fmi2::model::ModelInfo;
 use crate::fmi2::table::{BooleanVar, IntegerVar, RealVar, Table};
 use crate::physics::hitch::{self, HitchInputs, HitchOutputs, HitchParams, HitchState};
+use crate::physics::{NonFinite, ParamError};
 use crate::{boolean, integer, real};
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Hitch {
-    p: HitchParams,
-    u: HitchInputs,
-    x: HitchState,
-    y: HitchOutputs,
-}
+/// The hitch physics as the binding sees it; the FMU's model is [`Hitch`].
+#[derive(Debug, Clone)]
+pub struct HitchPhysics;
+
+pub type Hitch = Bound<HitchPhysics>;
 
 static INFO: ModelInfo = ModelInfo {
     model_identifier: "hitch",
@@ -99,35 +97,29 @@ static BOOLEANS: &[BooleanVar<Hitch>] = &[
 
 static TABLE: Table<Hitch> = Table { reals: REALS, integers: INTEGERS, booleans: BOOLEANS };
 
-impl Model for Hitch {
+impl Physics for HitchPhysics {
+    type Params = HitchParams;
+    type Inputs = HitchInputs;
+    type State = HitchState;
+    type Outputs = HitchOutputs;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
-
-    fn table() -> &'static Table<Self> {
+    fn table() -> &'static Table<Hitch> {
         &TABLE
     }
-
-    fn new() -> Self {
-        let p = HitchParams::default();
-        let u = HitchInputs::default();
-        let x = HitchState::initial(&p);
-        Hitch { p, u, x, y: hitch::outputs(&p, &x, &u) }
+    fn validate(p: &HitchParams) -> Result<(), ParamError> {
+        p.validate()
     }
-
-    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.p.validate().map_err(|e| e.to_string())?;
-        self.x = HitchState::initial(&self.p);
-        Ok(())
+    fn initial(p: &HitchParams) -> HitchState {
+        HitchState::initial(p)
     }
-
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        self.x = hitch::step(&self.p, &self.x, &self.u, t, h).map_err(|e| e.to_string())?;
-        Ok(())
+    fn step(p: &HitchParams, x: &HitchState, u: &HitchInputs, t: f64, h: f64) -> Result<HitchState, NonFinite> {
+        hitch::step(p, x, u, t, h)
     }
-
-    fn update_outputs(&mut self) {
-        self.y = hitch::outputs(&self.p, &self.x, &self.u);
+    fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs {
+        hitch::outputs(p, x, u)
     }
 }
 

@@ -3,6 +3,7 @@
 
 use crate::fmi2::{description, documentation, model::Model, model::ModelInfo};
 
+pub mod bound;
 pub mod car;
 pub mod hitch;
 pub mod motor;

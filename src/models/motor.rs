@@ -1,19 +1,17 @@
 //! The drive-motor FMU (modelIdentifier `motor`): physics.md §3 bound to its variable table.
 
-use serde::{Deserialize, Serialize};
-
-use crate::fmi2::model::{Model, ModelInfo};
+use super::bound::{Bound, Physics};
+use crate::fmi2::model::ModelInfo;
 use crate::fmi2::table::{BooleanVar, RealVar, Table};
 use crate::physics::motor::{self, MotorInputs, MotorOutputs, MotorParams, MotorState};
+use crate::physics::{NonFinite, ParamError};
 use crate::{boolean, real};
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Motor {
-    p: MotorParams,
-    u: MotorInputs,
-    x: MotorState,
-    y: MotorOutputs,
-}
+/// The motor physics as the binding sees it; the FMU's model is [`Motor`].
+#[derive(Debug, Clone)]
+pub struct MotorPhysics;
+
+pub type Motor = Bound<MotorPhysics>;
 
 static INFO: ModelInfo = ModelInfo {
     model_identifier: "motor",
@@ -67,35 +65,29 @@ static BOOLEANS: &[BooleanVar<Motor>] = &[
 
 static TABLE: Table<Motor> = Table { reals: REALS, integers: &[], booleans: BOOLEANS };
 
-impl Model for Motor {
+impl Physics for MotorPhysics {
+    type Params = MotorParams;
+    type Inputs = MotorInputs;
+    type State = MotorState;
+    type Outputs = MotorOutputs;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
-
-    fn table() -> &'static Table<Self> {
+    fn table() -> &'static Table<Motor> {
         &TABLE
     }
-
-    fn new() -> Self {
-        let p = MotorParams::default();
-        let u = MotorInputs::default();
-        let x = MotorState::initial(&p);
-        Motor { p, u, x, y: motor::outputs(&p, &x, &u) }
+    fn validate(p: &MotorParams) -> Result<(), ParamError> {
+        p.validate()
     }
-
-    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.p.validate().map_err(|e| e.to_string())?;
-        self.x = MotorState::initial(&self.p);
-        Ok(())
+    fn initial(p: &MotorParams) -> MotorState {
+        MotorState::initial(p)
     }
-
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        self.x = motor::step(&self.p, &self.x, &self.u, h).map_err(|e| e.to_string())?;
-        Ok(())
+    fn step(p: &MotorParams, x: &MotorState, u: &MotorInputs, _t: f64, h: f64) -> Result<MotorState, NonFinite> {
+        motor::step(p, x, u, h)
     }
-
-    fn update_outputs(&mut self) {
-        self.y = motor::outputs(&self.p, &self.x, &self.u);
+    fn outputs(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> MotorOutputs {
+        motor::outputs(p, x, u)
     }
 }
 

@@ -1,19 +1,17 @@
 //! The trailer FMU (modelIdentifier `trailer`): physics.md §2 bound to its variable table.
 
-use serde::{Deserialize, Serialize};
-
-use crate::fmi2::model::{Model, ModelInfo};
+use super::bound::{Bound, Physics};
+use crate::fmi2::model::ModelInfo;
 use crate::fmi2::table::{RealVar, Table};
 use crate::physics::trailer::{self, TrailerInputs, TrailerOutputs, TrailerParams, TrailerState};
+use crate::physics::{NonFinite, ParamError};
 use crate::real;
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Trailer {
-    p: TrailerParams,
-    u: TrailerInputs,
-    x: TrailerState,
-    y: TrailerOutputs,
-}
+/// The trailer physics as the binding sees it; the FMU's model is [`Trailer`].
+#[derive(Debug, Clone)]
+pub struct TrailerPhysics;
+
+pub type Trailer = Bound<TrailerPhysics>;
 
 static INFO: ModelInfo = ModelInfo {
     model_identifier: "trailer",
@@ -84,35 +82,29 @@ static REALS: &[RealVar<Trailer>] = &[
 
 static TABLE: Table<Trailer> = Table { reals: REALS, integers: &[], booleans: &[] };
 
-impl Model for Trailer {
+impl Physics for TrailerPhysics {
+    type Params = TrailerParams;
+    type Inputs = TrailerInputs;
+    type State = TrailerState;
+    type Outputs = TrailerOutputs;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
-
-    fn table() -> &'static Table<Self> {
+    fn table() -> &'static Table<Trailer> {
         &TABLE
     }
-
-    fn new() -> Self {
-        let p = TrailerParams::default();
-        let u = TrailerInputs::default();
-        let x = TrailerState::initial(&p);
-        Trailer { p, u, x, y: trailer::outputs(&p, &x, &u) }
+    fn validate(p: &TrailerParams) -> Result<(), ParamError> {
+        p.validate()
     }
-
-    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.p.validate().map_err(|e| e.to_string())?;
-        self.x = TrailerState::initial(&self.p);
-        Ok(())
+    fn initial(p: &TrailerParams) -> TrailerState {
+        TrailerState::initial(p)
     }
-
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        self.x = trailer::step(&self.p, &self.x, &self.u, h).map_err(|e| e.to_string())?;
-        Ok(())
+    fn step(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs, _t: f64, h: f64) -> Result<TrailerState, NonFinite> {
+        trailer::step(p, x, u, h)
     }
-
-    fn update_outputs(&mut self) {
-        self.y = trailer::outputs(&self.p, &self.x, &self.u);
+    fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> TrailerOutputs {
+        trailer::outputs(p, x, u)
     }
 }
 

@@ -1,0 +1,160 @@
+"""Command line: ``python -m trailersim {list,show,run,ordering,validate} ...``
+
+    python -m trailersim list
+    python -m trailersim run zigzag --mode 4 --set trailer.m=1000 --step 1e-3 \\
+        --ordering gauss-seidel --out out/
+    python -m trailersim run accel_full --only car
+    python -m trailersim ordering --scenarios cruise,zigzag
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import evaluate_metrics, list_scenarios, load_scenario, load_system, parse_overrides, run
+from .master import ORDERINGS
+
+
+def _first_sentence(text: str) -> str:
+    s = (text or "").split(". ")[0]
+    return s if len(s) < 110 else s[:107] + "..."
+
+
+def cmd_list(args) -> int:
+    print(f"{'scenario':22s} {'speed':>6s} {'stop':>6s}  description")
+    for name in list_scenarios():
+        sc = load_scenario(name)
+        sp = sc.get("start", {}).get("speed", 0.0)
+        print(f"{name:22s} {sp:6.2f} {sc.get('stop_time', 10.0):6.1f}  {_first_sentence(sc.get('description', ''))}")
+    print("\nmodes: 0 towed, 1 P, 2 PI, 3 PID, 4 PI + feed-forward (default); "
+          "--only car for the car alone")
+    return 0
+
+
+def cmd_show(args) -> int:
+    print(json.dumps(load_scenario(args.scenario), indent=2))
+    return 0
+
+
+def cmd_validate(args) -> int:
+    s = load_system(args.system)
+    print(f"{s.name}: {len(s.components)} components, {len(s.connections)} connections, "
+          f"{len(s.parameter_links)} parameter links: OK")
+    for c in s.components.values():
+        print(f"  {c.name:8s} {c.fmu:12s} {c.info.model_name} {c.info.guid}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    overrides = parse_overrides(args.set)
+    record = args.record.split(",") if args.record else None
+    comps = args.only.split(",") if args.only else None
+    res = run(args.scenario, mode=args.mode, overrides=overrides, step=args.step,
+              ordering=args.ordering, record=record,
+              order=args.order.split(",") if args.order else None, components=comps,
+              stop_time=args.stop_time, record_interval=args.interval,
+              progress=True if args.progress else (False if args.no_progress else None),
+              trim=False if args.no_trim else None, system=args.system)
+    m = res.meta
+    tr = m["trim"]
+    print(f"{m['scenario']}: mode {m['mode']}, components {','.join(m['components'])}, "
+          f"step {m['step']:g} s, {m['ordering']} ({' -> '.join(m['order'])})")
+    print(f"  {m['steps']} steps to t = {m['stop_time']:g} s in {m['wall_time']:.2f} s wall "
+          f"(real-time factor {res.real_time_factor:.1f})")
+    print(f"  trim at {tr.speed:g} m/s: RL car {tr.RL_car:.3f} N, RL trailer {tr.RL_trailer:.3f} N, "
+          f"F_axial {tr.F_axial:.3f} N, stretch {tr.stretch * 1e3:.4f} mm, tau_wheel {tr.tau_wheel:.3f} N·m")
+    for note in tr.notes:
+        print(f"  note: {note}")
+    for k, v in evaluate_metrics(res).items():
+        print(f"  {k:24s} {'n/a' if v is None else f'{v:.6g}'}")
+    bad = res.has_nan()
+    if bad:
+        print(f"  NaN in: {', '.join(bad)}")
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        tag = f"{m['scenario']}" + (f"_mode{m['mode']}" if m["mode"] is not None else "_" + "_".join(m["components"]))
+        path = out / f"{tag}.csv"
+        res.to_csv(path)
+        print(f"  wrote {path} ({len(res.time)} rows, {len(res.values)} variables)")
+    return 1 if bad else 0
+
+
+def cmd_ordering(args) -> int:
+    """Error of each ordering at 1 ms against a 0.1 ms run (hitch force, trailer position)."""
+    rec = ["hitch.F_axial", "hitch.phi", "trailer.x", "trailer.y", "car.x", "car.y"]
+    variants = [("jacobi", dict(ordering="jacobi")),
+                ("gauss-seidel car,trailer,hitch,motor", dict(ordering="gauss-seidel",
+                                                             order=["car", "trailer", "hitch", "motor"])),
+                ("gauss-seidel hitch,car,trailer,motor", dict(ordering="gauss-seidel",
+                                                             order=["hitch", "car", "trailer", "motor"])),
+                ("gauss-seidel car,hitch,trailer,motor", dict(ordering="gauss-seidel",
+                                                             order=["car", "hitch", "trailer", "motor"]))]
+    for sc in args.scenarios.split(","):
+        for mode in [int(x) for x in args.modes.split(",")]:
+            kw = dict(mode=mode, record=rec, stop_time=args.stop_time, progress=False)
+            ref = run(sc, step=args.step / 10, ordering="gauss-seidel", record_interval=args.step,
+                      **kw)
+            print(f"{sc}, mode {mode}: reference h = {args.step / 10:g} s (gauss-seidel, "
+                  f"{ref.wall_time:.1f} s wall); errors of h = {args.step:g} s:")
+            print(f"  {'ordering':40s} {'max|dF_axial|':>13s} {'rms dF':>8s} {'max|dphi|':>10s} "
+                  f"{'max|dpos trailer|':>17s}")
+            for label, v in variants:
+                r = run(sc, step=args.step, **kw, **v)
+                dF = r["hitch.F_axial"] - ref["hitch.F_axial"]
+                dphi = np.degrees(np.max(np.abs(r["hitch.phi"] - ref["hitch.phi"])))
+                dpos = np.max(np.hypot(r["trailer.x"] - ref["trailer.x"], r["trailer.y"] - ref["trailer.y"]))
+                print(f"  {label:40s} {np.max(np.abs(dF)):11.3f} N {np.sqrt(np.mean(dF ** 2)):6.3f} N "
+                      f"{dphi:8.2e}° {dpos * 1e3:14.3f} mm")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trailersim", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="list the scenarios").set_defaults(fn=cmd_list)
+    p = sub.add_parser("show", help="print a scenario with its base merged in")
+    p.add_argument("scenario")
+    p.set_defaults(fn=cmd_show)
+    p = sub.add_parser("validate", help="validate the system description against the FMUs")
+    p.add_argument("system", nargs="?", default=None)
+    p.set_defaults(fn=cmd_validate)
+
+    p = sub.add_parser("run", help="run a scenario")
+    p.add_argument("scenario", help="name (see list) or path of a scenario JSON")
+    p.add_argument("--mode", type=int, default=4, help="hitch controller mode 0-4 (0 towed; default 4)")
+    p.add_argument("--set", action="append", metavar="COMP.PARAM=VALUE", help="parameter override (repeatable)")
+    p.add_argument("--step", type=float, default=None, help="communication step [s] (default 1e-3)")
+    p.add_argument("--ordering", choices=ORDERINGS, default=None)
+    p.add_argument("--order", default=None, help="Gauss-Seidel order, e.g. car,trailer,hitch,motor")
+    p.add_argument("--only", default=None, help="run a subset of components, e.g. car")
+    p.add_argument("--stop-time", type=float, default=None)
+    p.add_argument("--record", default=None, help="comma-separated variables (default: all outputs)")
+    p.add_argument("--interval", type=float, default=None, help="record interval [s] (default: every step)")
+    p.add_argument("--no-trim", action="store_true", help="start at speed without force trim (settle)")
+    p.add_argument("--system", default=None, help="system JSON (default: data/powered_trailer.system.json)")
+    p.add_argument("--out", default=None, help="directory for the CSV")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--progress", action="store_true", help="always show a progress bar")
+    g.add_argument("--no-progress", action="store_true")
+    p.set_defaults(fn=cmd_run)
+
+    p = sub.add_parser("ordering", help="compare orderings against a 10x finer step")
+    p.add_argument("--scenarios", default="cruise,zigzag")
+    p.add_argument("--modes", default="4,0")
+    p.add_argument("--step", type=float, default=1e-3)
+    p.add_argument("--stop-time", type=float, default=None)
+    p.set_defaults(fn=cmd_ordering)
+
+    args = ap.parse_args(argv)
+    return args.fn(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,689 @@
+"""Fixed-step co-simulation master on fmpy's :class:`fmpy.fmi2.FMU2Slave`.
+
+One communication step ``h`` (default 1 ms) on the grid ``t_n = t0 + n·h`` (a product, never
+a running sum: the FMUs require ``currentCommunicationPoint`` equal to their own time).
+
+Data flow. Every Real output the master needs (connected or recorded) has a slot in one
+numpy vector ``vals``; each FMU's outputs occupy a contiguous slice of it, so one
+``fmi2GetReal`` per FMU per step writes straight into that slice. Each FMU's Real inputs are
+gathered from ``vals`` with one precomputed index array (``np.take``) into a buffer that one
+``fmi2SetReal`` hands over. Booleans (``hitch.enable → motor.enable``) go the same way
+through ``fmi2GetBoolean``/``fmi2SetBoolean`` (set only when the value changes). Value
+references, ctypes arrays and pointers are built once; the hot loop calls fmpy's loaded C
+functions (``FMU2Slave._functions``) directly and checks the status itself, so an error names
+the component, the call and the time, with the FMU's last log message.
+
+Orderings (``ordering=``):
+
+``"jacobi"``
+    all FMUs take their inputs from the outputs of the previous communication point, then
+    all step (they could run in parallel), then all outputs are read. An output with direct
+    feed-through is read *after* its FMU stepped, i.e. it reflects the inputs of the previous
+    point, so a position → hitch force → car/trailer path is delayed by one step on top of the
+    zero-order hold.
+
+``"gauss-seidel"``
+    the FMUs step one after the other in ``order`` (the system's
+    ``experiment.gauss_seidel_order``, or the argument); each sets its inputs from the
+    freshest outputs (already at ``t_{n+1}`` for those before it), steps, and publishes its
+    outputs for those after it. Still one set, one step, one get per FMU per step.
+
+Default ordering: Gauss–Seidel ``car → trailer → hitch → motor``. Why:
+
+* The hitch is a spring of ``k = 2e5 N/m`` between two *absolute* positions moving at
+  10–25 m/s: 1 µm of position error is 0.2 N, one step of travel at 24.6 m/s is
+  24.6 mm = 4.9 kN. Whatever the ordering, the car's and the trailer's positions that meet in
+  the hitch must be of the *same* instant.
+* Gauss–Seidel ``car → hitch → trailer`` violates that: the hitch sees the car at ``t_{n+1}``
+  and the trailer at ``t_n``, a phantom stretch of ``v·h`` (24.6 mm at 55 mph). The
+  trimmed start kicks by 4.9 kN, and the system only finds a steady state with the trailer
+  ``v·h`` further back than the physics puts it; every speed change moves it.
+* Jacobi keeps the two positions consistent (both of the previous point) but reads every
+  feed-through output one step late: the force acting over ``[t_n, t_{n+1}]`` comes from the
+  positions at ``t_{n-1}`` (zero-order hold plus one step of delay, ≈ 3 % less effective
+  damping of the 2.7 Hz hitch mode at 1 ms).
+* Gauss–Seidel ``car → trailer → hitch → motor``: car and trailer step on the force the hitch
+  computed from their positions at ``t_n`` (they do not feed each other directly, so their
+  relative order is immaterial, and both positions reach the hitch from the same instant);
+  the hitch then reads both fresh positions (``t_{n+1}``) and steps, so its feed-through
+  outputs (forces, ``phi``, ``delta_t``) are consistent at ``t_{n+1}`` — for the next round
+  and for the recording — while its controller sample at ``t_n`` uses the load-cell state at
+  ``t_n``; the motor steps last on that sample's ``tau_cmd`` and the trailer's fresh wheel
+  speed. Plain zero-order hold on every coupling, no extra delay: the feed-through chain
+  (positions → force, headings → ``delta_t`` → ``omega_wheel`` → ``tau_wheel``) is resolved in
+  dependency order within each step. (``hitch → car → trailer → motor`` has the same
+  mechanics; it records the hitch's feed-through outputs one step late.)
+
+Measured at h = 1 ms against a 0.1 ms run (``python -m trailersim ordering``; max |ΔF_axial| /
+rms ΔF / max |Δphi| / max trailer position error):
+
+=========================  ======================  ==========================  =========================
+ordering                    cruise 55 mph, mode 4   zigzag 10 m/s, mode 4        zigzag 10 m/s, mode 0
+=========================  ======================  ==========================  =========================
+jacobi                      3.29 N / 0.10 N         2.00 N / 0.082 N / 6.1e-3° /  0.60 N / 0.20 N / 6.1e-3° /
+                            / 0.006 mm              3.79 mm                      3.68 mm
+GS car,trailer,hitch,motor  1.32 N / 0.039 N        0.75 N / 0.029 N / 1.9e-3° /  0.19 N / 0.062 N / 1.9e-3° /
+                            / 0.002 mm              1.20 mm                      1.21 mm
+GS hitch,car,trailer,motor  1.57 N / 0.045 N        0.90 N / 0.034 N / 5.3e-3° /  0.38 N / 0.16 N / 5.3e-3° /
+                            / 0.002 mm              1.20 mm                      1.21 mm
+GS car,hitch,trailer,motor  4916 N / 160 N          1999 N / 72 N / 2.0e-3° /     2000 N / 103 N / 2.3e-3° /
+                            / 24.6 mm               10.0 mm                      16.3 mm
+=========================  ======================  ==========================  =========================
+
+(cruise towed, mode 0, is exact for all but ``car → hitch → trailer``: nothing moves relative
+to anything.) The default is 2.5–3× more accurate than Jacobi at the same cost; the 0.1 ms
+references of both orderings agree within 0.18 N.
+
+Recording: the value recorded at ``t_{n+1}`` is what the FMUs report after the step ending
+there (states at ``t_{n+1}``; a feed-through output reflects the inputs the FMU held over the
+step, with the default order the hitch's are those of ``t_{n+1}``). Table-driven inputs are
+recorded with their value at ``t_{n+1}``, the one applied over the next step.
+
+Initialisation: parameters are set in the Instantiated state, ``fmi2SetupExperiment``, then in
+Initialization Mode the outputs are propagated to the inputs in dependency order (a
+topological sort of the variable-level graph "input → output with direct feed-through →
+connected input"; an algebraic loop is an error), ``fmi2ExitInitializationMode``, and the same
+propagation once more (the FMUs recompute their initial state on exit).
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import shutil
+import sys
+from pathlib import Path
+import time as _time
+from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p, cast
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fmpy import extract
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+from .system import System, Variable, split_name
+
+ORDERINGS = ("jacobi", "gauss-seidel")
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class CoSimulationError(RuntimeError):
+    """An FMU refused a call (status Discard, Error or Fatal)."""
+
+
+# ------------------------------------------------------------------------------ logging
+
+_calloc = ctypes.CDLL(None).calloc
+_calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_calloc.restype = c_void_p
+_free = ctypes.CDLL(None).free
+_free.argtypes = [c_void_p]
+
+
+_LOGS: dict[int, "_Log"] = {}
+_NEXT_ENV = [1]
+
+
+def _dispatch(env, instance, status, category, message):
+    """The one logger of every instance (fmpy's C proxy that formats the variadic message
+    keeps a single Python callback per process): dispatched by componentEnvironment."""
+    log = _LOGS.get(int(env or 0))
+    text = message.decode("utf-8", "replace") if message else ""
+    if log is None:
+        name = instance.decode("utf-8", "replace") if instance else "?"
+        print(f"[{name}] {STATUS[status] if 0 <= status < 6 else status}: {text}", file=sys.stderr)
+        return
+    log.add(status, text)
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)
+
+
+class _Log:
+    """Collects the messages of one FMU instance (the last few are kept; a refused call's
+    message goes into the exception); with ``echo`` all are printed to stderr."""
+
+    def __init__(self, name: str, echo: bool):
+        self.name = name
+        self.echo = echo
+        self.messages: list[tuple[int, str]] = []
+        self.env = _NEXT_ENV[0]
+        _NEXT_ENV[0] += 1
+        _LOGS[self.env] = self
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = _DISPATCH
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
+        self.callbacks.componentEnvironment = c_void_p(self.env)
+        try:  # formats the variadic message in C (the FMUs log "%s", message)
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(byref(self.callbacks))
+        except Exception:  # pragma: no cover - the proxy ships with fmpy
+            pass
+
+    def add(self, status: int, text: str):
+        self.messages.append((status, text))
+        if len(self.messages) > 50:
+            del self.messages[:25]
+        if self.echo:
+            print(f"[{self.name}] {STATUS[status] if 0 <= status < 6 else status}: {text}",
+                  file=sys.stderr)
+
+    def close(self):
+        _LOGS.pop(self.env, None)
+
+    def last(self) -> str:
+        return self.messages[-1][1] if self.messages else "(no log message)"
+
+
+# ------------------------------------------------------------------------------ inputs
+
+@dataclass
+class Signal:
+    """An externally driven input: a constant, or a time table interpolated linearly
+    (``numpy.interp``: held at the end values outside the table), in the FMU's unit."""
+
+    times: np.ndarray | None
+    values: np.ndarray
+    description: str = ""
+
+    @classmethod
+    def constant(cls, value: float, description: str = "") -> "Signal":
+        return cls(None, np.array([float(value)]), description)
+
+    def at(self, t) -> np.ndarray:
+        if self.times is None:
+            return np.full(np.shape(t), self.values[0], dtype=float)
+        return np.interp(t, self.times, self.values)
+
+
+# ------------------------------------------------------------------------------ result
+
+@dataclass
+class Result:
+    """Time array, recorded arrays keyed ``"component.variable"``, units and metadata."""
+
+    time: np.ndarray
+    values: dict[str, np.ndarray]
+    units: dict[str, str]
+    meta: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.values[name]
+        except KeyError:
+            raise KeyError(f"{name!r} was not recorded (have {', '.join(self.values)})") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.values
+
+    @property
+    def wall_time(self) -> float:
+        return self.meta["wall_time"]
+
+    @property
+    def steps(self) -> int:
+        return self.meta["steps"]
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return (self.time[-1] - self.time[0]) / max(self.meta["wall_time"], 1e-12)
+
+    def final(self, name: str) -> float:
+        return float(self[name][-1])
+
+    def window(self, name: str, t_from: float, t_to: float | None = None) -> np.ndarray:
+        t_to = self.time[-1] if t_to is None else t_to
+        sel = (self.time >= t_from - 1e-12) & (self.time <= t_to + 1e-12)
+        return self[name][sel]
+
+    def mean(self, name: str, t_from: float, t_to: float | None = None) -> float:
+        return float(np.mean(self.window(name, t_from, t_to)))
+
+    def first_crossing(self, name: str, level: float) -> float | None:
+        """First time the signal reaches ``level`` from below (linear interpolation between
+        samples), or None."""
+        y = self[name]
+        above = np.nonzero(y >= level)[0]
+        if len(above) == 0:
+            return None
+        k = int(above[0])
+        if k == 0:
+            return float(self.time[0])
+        y0, y1 = y[k - 1], y[k]
+        t0, t1 = self.time[k - 1], self.time[k]
+        return float(t0 + (level - y0) / (y1 - y0) * (t1 - t0))
+
+    def has_nan(self) -> list[str]:
+        return [k for k, v in self.values.items() if not np.all(np.isfinite(v))]
+
+    def column_label(self, name: str) -> str:
+        return f"{name} [{self.units.get(name) or '1'}]"
+
+    def to_csv(self, path, names=None) -> None:
+        """CSV: header ``time [s]``, ``component.variable [unit]``…, one row per record."""
+        names = list(self.values) if names is None else list(names)
+        data = np.column_stack([self.time] + [self[n] for n in names])
+        header = ",".join(["time [s]"] + [self.column_label(n) for n in names])
+        np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+# ------------------------------------------------------------------------------ the master
+
+class _Unit:
+    """One FMU instance and its precomputed transfer arrays."""
+
+    def __init__(self, name, comp, unzipdir, echo_log):
+        self.name = name
+        self.info = comp.info
+        self.log = _Log(name, echo_log)
+        self.fmu = FMU2Slave(guid=self.info.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.info.model_identifier, instanceName=name)
+        f = self.fmu._functions
+        self.f_get_real = f["fmi2GetReal"]
+        self.f_set_real = f["fmi2SetReal"]
+        self.f_get_bool = f["fmi2GetBoolean"]
+        self.f_set_bool = f["fmi2SetBoolean"]
+        self.f_do_step = f["fmi2DoStep"]
+        # filled by the master
+        self.out_names: list[str] = []
+        self.in_names: list[str] = []
+        self.bout_names: list[str] = []
+        self.bin_names: list[str] = []
+
+    def check(self, status, call, t):
+        if status > 1:
+            raise CoSimulationError(
+                f"{self.name}: {call} at t = {t:.6g} s returned {STATUS[status] if status < 6 else status}: "
+                f"{self.log.last()}")
+
+
+class Master:
+    """Runs one system (or a subset of it) with fixed communication step.
+
+    ``parameters``: qualified name → value (Real, Integer or Boolean parameters) set before
+    initialisation; ``signals``: qualified input name → :class:`Signal` for the inputs no
+    connection drives; ``record``: qualified names (outputs or inputs) to record.
+    """
+
+    def __init__(self, system: System, parameters: dict | None = None,
+                 signals: dict[str, Signal] | None = None, step: float | None = None,
+                 ordering: str | None = None, order: list[str] | None = None,
+                 start_time: float | None = None, record: list[str] | None = None,
+                 echo_log: bool = False):
+        self.system = system
+        self.parameters = dict(parameters or {})
+        self.signals = dict(signals or {})
+        exp = system.experiment
+        self.h = float(step if step is not None else exp["step"])
+        if not (self.h > 0 and np.isfinite(self.h)):
+            raise ValueError(f"step {self.h!r} must be finite and > 0")
+        self.ordering = (ordering or exp["ordering"]).lower().replace("_", "-")
+        if self.ordering in ("gs", "seidel"):
+            self.ordering = "gauss-seidel"
+        if self.ordering not in ORDERINGS:
+            raise ValueError(f"ordering {ordering!r}: expected one of {ORDERINGS}")
+        base_order = order or exp.get("gauss_seidel_order") or list(system.components)
+        self.order = [c for c in base_order if c in system.components]
+        missing = [c for c in system.components if c not in self.order]
+        if order and [c for c in order if c not in system.components]:
+            raise ValueError(f"order {order}: unknown component(s); system has {list(system.components)}")
+        self.order += missing
+        self.t0 = float(start_time if start_time is not None else exp.get("start_time", 0.0))
+        self.echo_log = echo_log
+        self.record = list(record) if record is not None else self.default_record()
+        self._validate()
+
+    # -- set-up ------------------------------------------------------------------------
+
+    def default_record(self) -> list[str]:
+        """Every output of every component, and the externally driven inputs."""
+        names = []
+        for c in self.system.components.values():
+            for v in c.info.variables.values():
+                if v.causality == "output" and v.type in ("Real", "Boolean"):
+                    names.append(f"{c.name}.{v.name}")
+        names += [n for n in self.signals if n not in names]
+        return names
+
+    def _validate(self):
+        s = self.system
+        driven = {c.target for c in s.connections}
+        for name, sig in self.signals.items():
+            v = s.variable(name)
+            if v.causality != "input" or v.type != "Real":
+                raise ValueError(f"signal {name}: {v.causality} {v.type}, expected a Real input")
+            if name in driven:
+                raise ValueError(f"signal {name}: the input is already driven by a connection")
+        for name, value in self.parameters.items():
+            v = s.variable(name)
+            if v.causality != "parameter":
+                raise ValueError(f"parameter {name}: causality {v.causality!r}, expected 'parameter'")
+        for name in self.record:
+            v = s.variable(name)
+            if v.causality not in ("output", "input"):
+                raise ValueError(f"record {name}: only outputs and inputs can be recorded")
+            if v.type not in ("Real", "Boolean"):
+                raise ValueError(f"record {name}: {v.type} variables are not recorded")
+        self.feedthrough_levels()  # raises on an algebraic loop
+
+    def feedthrough_levels(self) -> dict[int, int]:
+        """Level of every connection in the dependency order (0: source is a function of
+        state only). Raises on an algebraic loop."""
+        s = self.system
+        into = {c.target: c for c in s.connections}
+        level: dict[int, int] = {}
+        visiting: set[int] = set()
+
+        def lvl(c) -> int:
+            if c.index in level:
+                return level[c.index]
+            if c.index in visiting:
+                raise ValueError(f"algebraic loop through {c.source} -> {c.target}")
+            visiting.add(c.index)
+            deps = s.components[c.src].info.feedthrough.get(c.src_var, ())
+            up = [into[f"{c.src}.{d}"] for d in deps if f"{c.src}.{d}" in into]
+            level[c.index] = 1 + max((lvl(u) for u in up), default=-1)
+            visiting.discard(c.index)
+            return level[c.index]
+
+        for c in s.connections:
+            lvl(c)
+        return level
+
+    def _build(self, units: dict[str, _Unit]):
+        s = self.system
+        # Real output slots, contiguous per component
+        needed: dict[str, list[str]] = {n: [] for n in units}
+        bneeded: dict[str, list[str]] = {n: [] for n in units}
+        for c in s.connections:
+            (needed if c.type == "Real" else bneeded)[c.src].append(c.src_var)
+        for name in self.record:
+            comp, var = split_name(name)
+            v = s.variable(name)
+            if v.causality == "output":
+                (needed if v.type == "Real" else bneeded)[comp].append(var)
+        slot: dict[str, int] = {}
+        bslot: dict[str, int] = {}
+        for comp in units:
+            u = units[comp]
+            u.out_names = list(dict.fromkeys(needed[comp]))
+            u.out_offset = len(slot)
+            for var in u.out_names:
+                slot[f"{comp}.{var}"] = len(slot)
+            u.bout_names = list(dict.fromkeys(bneeded[comp]))
+            u.bout_offset = len(bslot)
+            for var in u.bout_names:
+                bslot[f"{comp}.{var}"] = len(bslot)
+        # external signals after the outputs
+        self._sig_names = list(self.signals)
+        self._sig_slots = np.arange(len(slot), len(slot) + len(self._sig_names))
+        for k, name in enumerate(self._sig_names):
+            slot[name] = len(slot)
+        n = len(slot)
+        self._vals_c = (c_double * max(n, 1))()
+        self.vals = np.ctypeslib.as_array(self._vals_c)
+        self.vals[:] = 0.0
+        self._bvals_c = (c_int * max(len(bslot), 1))()
+        self.bvals = np.ctypeslib.as_array(self._bvals_c)
+        base = ctypes.addressof(self._vals_c)
+        bbase = ctypes.addressof(self._bvals_c)
+        src_of = {c.target: c.source for c in s.connections}
+        for comp, u in units.items():
+            vars_ = u.info.variables
+            u.n_out = len(u.out_names)
+            u.out_vr = (c_uint * max(u.n_out, 1))(*[vars_[v].vr for v in u.out_names])
+            u.out_ptr = cast(c_void_p(base + 8 * u.out_offset), POINTER(c_double))
+            u.nb_out = len(u.bout_names)
+            u.bout_vr = (c_uint * max(u.nb_out, 1))(*[vars_[v].vr for v in u.bout_names])
+            u.bout_ptr = cast(c_void_p(bbase + ctypes.sizeof(c_int) * u.bout_offset), POINTER(c_int))
+            # Real inputs: connected or signal-driven
+            ins = [c for c in s.connections if c.dst == comp and c.type == "Real"]
+            u.in_names = [c.dst_var for c in ins] + [split_name(nm)[1] for nm in self._sig_names
+                                                     if split_name(nm)[0] == comp]
+            u.in_src = np.array([slot[src_of[f"{comp}.{v}"]] if f"{comp}.{v}" in src_of
+                                 else slot[f"{comp}.{v}"] for v in u.in_names], dtype=np.intp)
+            u.n_in = len(u.in_names)
+            u.in_vr = (c_uint * max(u.n_in, 1))(*[vars_[v].vr for v in u.in_names])
+            u._in_c = (c_double * max(u.n_in, 1))()
+            u.in_buf = np.ctypeslib.as_array(u._in_c)[:u.n_in]
+            bins = [c for c in s.connections if c.dst == comp and c.type == "Boolean"]
+            u.bin_names = [c.dst_var for c in bins]
+            u.bin_src = np.array([bslot[c.source] for c in bins], dtype=np.intp)
+            u.nb_in = len(bins)
+            u.bin_vr = (c_uint * max(u.nb_in, 1))(*[vars_[v].vr for v in u.bin_names])
+            u._bin_c = (c_int * max(u.nb_in, 1))()
+            u.bin_buf = np.ctypeslib.as_array(u._bin_c)[:u.nb_in]
+            u.bin_last = None
+        self.slot, self.bslot = slot, bslot
+        self._take, self._btake = self.vals.take, self.bvals.take
+        # recording
+        rec_real, rec_bool = [], []
+        for name in self.record:
+            v = s.variable(name)
+            src = name if v.causality == "output" else src_of.get(name, name)
+            if v.type == "Real":
+                if src not in slot:
+                    raise ValueError(f"record {name}: an input neither connected nor driven by a signal "
+                                     f"(it stays at its start value {v.start})")
+                rec_real.append((name, slot[src]))
+            else:
+                rec_bool.append((name, bslot[src]))
+        self._rec_real = rec_real
+        self._rec_bool = rec_bool
+
+    # -- transfers ---------------------------------------------------------------------
+
+    @staticmethod
+    def _set_inputs(u, t, force_bool=False):
+        if u.n_in:
+            st = u.f_set_real(u.component, u.in_vr, u.n_in, u._in_c)
+            if st > 1:
+                u.check(st, "fmi2SetReal", t)
+        if u.nb_in:
+            now = bytes(u._bin_c)
+            if force_bool or now != u.bin_last:
+                u.check(u.f_set_bool(u.component, u.bin_vr, u.nb_in, u._bin_c), "fmi2SetBoolean", t)
+                u.bin_last = now
+
+    @staticmethod
+    def _get_outputs(u, t):
+        if u.n_out:
+            st = u.f_get_real(u.component, u.out_vr, u.n_out, u.out_ptr)
+            if st > 1:
+                u.check(st, "fmi2GetReal", t)
+        if u.nb_out:
+            u.check(u.f_get_bool(u.component, u.bout_vr, u.nb_out, u.bout_ptr), "fmi2GetBoolean", t)
+
+    def _gather(self, u):
+        if u.n_in:
+            self._take(u.in_src, out=u.in_buf)
+        if u.nb_in:
+            self._btake(u.bin_src, out=u.bin_buf)
+
+    def _propagate(self, units, t):
+        """Outputs → inputs in dependency order: as many passes as the deepest feed-through
+        chain plus one, each pass setting every FMU's inputs and reading its outputs."""
+        passes = 1 + max(self.feedthrough_levels().values(), default=0)
+        for _ in range(passes + 1):
+            for name in self.order:
+                u = units[name]
+                self._gather(u)
+                self._set_inputs(u, t, force_bool=True)
+                self._get_outputs(u, t)
+        self.init_passes = passes + 1
+
+    # -- run ---------------------------------------------------------------------------
+
+    def run(self, stop_time: float, stop_when: tuple[str, float] | None = None,
+            record_interval: float | None = None, progress: bool | None = None) -> Result:
+        s = self.system
+        h, t0 = self.h, self.t0
+        n_steps = int(round((stop_time - t0) / h))
+        if n_steps < 1 or abs(t0 + n_steps * h - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
+            raise ValueError(f"stop time {stop_time} is not t0 + n·h (t0 = {t0}, h = {h})")
+        every = 1 if not record_interval else max(1, int(round(record_interval / h)))
+        wall0 = _time.perf_counter()
+        units: dict[str, _Unit] = {}
+        try:
+            for name, comp in s.components.items():
+                units[name] = _Unit(name, comp, _extracted(comp.info.path), self.echo_log)
+            self._build(units)
+            # instantiate, parameters, experiment
+            for name, u in units.items():
+                u.fmu.instantiate(callbacks=u.log.callbacks, loggingOn=self.echo_log)
+                u.component = u.fmu.component
+                self._set_parameters(u, name)
+                u.fmu.setupExperiment(startTime=t0, stopTime=stop_time)
+            sig_values = (np.column_stack([self.signals[nm].at(t0 + np.arange(n_steps + 1) * h)
+                                           for nm in self._sig_names])
+                          if self._sig_names else np.zeros((n_steps + 1, 0)))
+            self.vals[self._sig_slots] = sig_values[0]
+            for u in units.values():
+                u.fmu.enterInitializationMode()
+            self._propagate(units, t0)
+            for name, u in units.items():
+                try:
+                    u.fmu.exitInitializationMode()
+                except Exception as e:
+                    raise CoSimulationError(f"{name}: fmi2ExitInitializationMode: {u.log.last()}") from e
+            self._propagate(units, t0)
+
+            n_rec = n_steps // every + 1
+            rec = np.empty((n_rec, len(self._rec_real)))
+            brec = np.empty((n_rec, len(self._rec_bool)), dtype=np.int8)
+            rslots = np.array([sl for _, sl in self._rec_real], dtype=np.intp)
+            bslots = np.array([sl for _, sl in self._rec_bool], dtype=np.intp)
+            rec[0] = self.vals[rslots]
+            brec[0] = self.bvals[bslots]
+            stop_slot = None
+            if stop_when is not None:
+                stop_name, stop_level = stop_when
+                if stop_name not in self.slot:
+                    raise ValueError(f"stop_when {stop_name}: not an output the master reads")
+                stop_slot = self.slot[stop_name]
+
+            bar = _progress_bar(n_steps, progress, f"{s.name} {self.ordering}")
+            order = [units[n] for n in self.order]
+            vals, sig_slots, has_sig = self.vals, self._sig_slots, bool(self._sig_names)
+            gather, set_inputs, get_outputs = self._gather, self._set_inputs, self._get_outputs
+            jacobi = self.ordering == "jacobi"
+            k_rec = 1
+            n_done = n_steps
+            for n in range(n_steps):
+                t = t0 + n * h
+                if jacobi:
+                    for u in order:
+                        gather(u)
+                    for u in order:
+                        set_inputs(u, t)
+                    for u in order:
+                        st = u.f_do_step(u.component, t, h, 1)
+                        if st > 1:
+                            u.check(st, "fmi2DoStep", t)
+                    for u in order:
+                        get_outputs(u, t)
+                else:
+                    for u in order:
+                        gather(u)
+                        set_inputs(u, t)
+                        st = u.f_do_step(u.component, t, h, 1)
+                        if st > 1:
+                            u.check(st, "fmi2DoStep", t)
+                        get_outputs(u, t)
+                if has_sig:  # the driven inputs' values at t_{n+1}: recorded, applied next step
+                    vals[sig_slots] = sig_values[n + 1]
+                if (n + 1) % every == 0:
+                    rec[k_rec] = vals[rslots]
+                    brec[k_rec] = self.bvals[bslots]
+                    k_rec += 1
+                if bar is not None and (n + 1) % 500 == 0:
+                    bar.update(500)
+                if stop_slot is not None and vals[stop_slot] >= stop_level:
+                    n_done = n + 1
+                    if (n + 1) % every:
+                        rec[k_rec] = vals[rslots]
+                        brec[k_rec] = self.bvals[bslots]
+                        k_rec += 1
+                    break
+            if bar is not None:
+                bar.close()
+            for u in units.values():
+                u.fmu.terminate()
+        finally:
+            for u in units.values():
+                try:
+                    if getattr(u, "component", None) is not None:
+                        u.fmu.freeInstance()
+                except Exception:
+                    pass
+                u.log.close()
+        wall = _time.perf_counter() - wall0
+        times = t0 + np.arange(n_done + 1) * h
+        rec_times = times[::every]
+        if len(rec_times) < k_rec:
+            rec_times = np.append(rec_times, times[-1])
+        values = {name: rec[:k_rec, j].copy() for j, (name, _) in enumerate(self._rec_real)}
+        values.update({name: brec[:k_rec, j].astype(float) for j, (name, _) in enumerate(self._rec_bool)})
+        values = {name: values[name] for name in self.record}
+        units_ = {name: (s.variable(name).unit or "1") for name in self.record}
+        meta = {"wall_time": wall, "steps": n_done, "step": h, "ordering": self.ordering,
+                "order": list(self.order), "start_time": t0, "stop_time": float(times[-1]),
+                "components": list(s.components), "parameters": dict(self.parameters),
+                "init_passes": self.init_passes, "stopped_early": n_done < n_steps}
+        return Result(time=rec_times[:k_rec], values=values, units=units_, meta=meta)
+
+    def _set_parameters(self, u: _Unit, comp: str):
+        reals, ints, bools = [], [], []
+        for name, value in self.parameters.items():
+            c, var = split_name(name)
+            if c != comp:
+                continue
+            v: Variable = u.info.variables[var]
+            if v.type == "Real":
+                reals.append((v.vr, float(value)))
+            elif v.type in ("Integer", "Enumeration"):
+                if float(value) != int(value):
+                    raise ValueError(f"parameter {name} = {value}: an Integer")
+                ints.append((v.vr, int(value)))
+            elif v.type == "Boolean":
+                bools.append((v.vr, bool(value)))
+        try:
+            if reals:
+                u.fmu.setReal([r[0] for r in reals], [r[1] for r in reals])
+            if ints:
+                u.fmu.setInteger([r[0] for r in ints], [r[1] for r in ints])
+            if bools:
+                u.fmu.setBoolean([r[0] for r in bools], [r[1] for r in bools])
+        except Exception as e:
+            raise CoSimulationError(f"{comp}: setting parameters refused: {u.log.last()}") from e
+
+
+_EXTRACTED: dict[tuple[str, float], str] = {}
+
+
+def _extracted(path) -> str:
+    """Unzip an FMU once per process (per file and modification time); removed at exit."""
+    path = Path(path).resolve()
+    key = (str(path), path.stat().st_mtime)
+    if key not in _EXTRACTED:
+        d = extract(str(path))
+        _EXTRACTED[key] = d
+        atexit.register(shutil.rmtree, d, True)
+    return _EXTRACTED[key]
+
+
+def _progress_bar(total: int, progress: bool | None, desc: str):
+    """A tqdm bar when asked (``progress=True``) or, by default, when stderr is a terminal;
+    either way it appears only once a run has lasted 2 s of wall time."""
+    if progress is False or (progress is None and not sys.stderr.isatty()):
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # tqdm is optional
+        return None
+    return tqdm(total=total, desc=desc, unit="step", delay=2.0,
+                mininterval=0.5, file=sys.stderr, leave=False)

@@ -1,10 +1,11 @@
-"""Command line: ``python -m trailersim {list,show,run,ordering,validate} ...``
+"""Command line: ``python -m trailersim {list,show,run,ordering,validate,report} ...``
 
     python -m trailersim list
     python -m trailersim run zigzag --mode 4 --set trailer.m=1000 --step 1e-3 \\
         --ordering gauss-seidel --out out/
     python -m trailersim run accel_full --only car
     python -m trailersim ordering --scenarios cruise,zigzag
+    python -m trailersim report --out out/report [--quick]
 """
 
 from __future__ import annotations
@@ -114,6 +115,11 @@ def cmd_ordering(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    from .report.build import cmd_report as _cmd_report   # imports matplotlib only when asked
+    return _cmd_report(args)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trailersim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -151,6 +157,12 @@ def main(argv=None) -> int:
     p.add_argument("--step", type=float, default=1e-3)
     p.add_argument("--stop-time", type=float, default=None)
     p.set_defaults(fn=cmd_ordering)
+
+    p = sub.add_parser("report", help="run the paper's scenarios towed vs powered; plots and an "
+                                      "HTML page with Tables 2, 4, 6-8 and verdicts")
+    from .report.cli import add_arguments as _report_arguments
+    _report_arguments(p)
+    p.set_defaults(fn=cmd_report)
 
     args = ap.parse_args(argv)
     return args.fn(args)

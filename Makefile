@@ -1,5 +1,5 @@
 # Two entry points (see README):
-#   make run   — build and pack the FMUs, simulate them, write the report
+#   make run   — build and pack the FMUs, run the paper's scenarios, write out/report/
 #   make test  — every test: Rust unit + C-ABI integration tests, fmpy checks
 # Both install what they need: the Python venv from python-check/requirements.txt, and for
 # the tests libclang (scripts/system-deps.sh).
@@ -21,7 +21,8 @@ $(VENV)/.installed: python-check/requirements.txt
 venv: $(VENV)/.installed
 
 run: pack venv
-	$(PY) python-check/run_motor.py
+	PYTHONPATH=python-check $(PY) -m trailersim report --out out/report
+	@echo "report: out/report/index.html"
 
 test: pack venv
 	scripts/system-deps.sh

@@ -10,8 +10,9 @@ CARGO ?= cargo
 
 .PHONY: run test pack venv bench clean
 
-pack:
+pack: venv
 	$(CARGO) run --release --locked -p fmu-pack
+	PYTHONPATH=python-check $(PY) -m trailersim ssp --out dist/powered_trailer.ssp
 
 $(VENV)/.installed: python-check/requirements.txt
 	python3 -m venv $(VENV)

@@ -1,4 +1,4 @@
-"""Command line: ``python -m trailersim {list,show,run,ordering,validate,report} ...``
+"""Command line: ``python -m trailersim {list,show,run,ordering,validate,report,ssp} ...``
 
     python -m trailersim list
     python -m trailersim run zigzag --mode 4 --set trailer.m=1000 --step 1e-3 \\
@@ -163,6 +163,9 @@ def main(argv=None) -> int:
     from .report.cli import add_arguments as _report_arguments
     _report_arguments(p)
     p.set_defaults(fn=cmd_report)
+
+    from .ssp.cli import add_parser as _ssp_parser
+    _ssp_parser(sub)
 
     args = ap.parse_args(argv)
     return args.fn(args)

@@ -4,7 +4,8 @@ where the time goes.
 
     .venv/bin/python python-check/bench_system.py            # about 1 min on the shared 2-core VM
     .venv/bin/python python-check/bench_system.py --quick    # 3 reps of 3 s, no perf
-    options: --reps N (5) --stop T (10 s simulated) --no-perf --no-profile --no-lean
+    options: --reps N (5) --stop T (10 s simulated) --no-perf --no-profile --no-floor
+             --sections 123456
 
 Sections (all at h = 1 ms, controller mode 4, the scenarios' trimmed starts). The machine is
 shared: every comparison is made between runs interleaved round by round; medians, min–max.
@@ -20,23 +21,26 @@ shared: every comparison is made between runs interleaved round by round; median
    master reads), ``fmi2SetReal`` (the Real inputs it sets) through
    (a) fmpy's high-level methods (``FMU2Slave.doStep/getReal/setReal``: build ctypes arrays),
    (b) fmpy's ``fmi2*`` methods (``_FMU._call``: status check),
-   (c) fmpy's ctypes function objects, with fmpy's ``argtypes`` (what ``Master.run`` calls),
-   (d) the same C entry point through a ctypes pointer *without* ``argtypes``, arguments
-       pre-converted (``c_void_p``, ``c_size_t``, ``c_double(t)``),
+   (c) fmpy's ctypes function objects, with fmpy's ``argtypes`` (what the master's
+       initialisation and its transfer methods call),
+   (d) the master's own pointers to the same entry points (``_Unit.raw_*``: no ``argtypes``,
+       the GIL kept), arguments pre-converted (``c_void_p``, ``c_size_t``, ``c_double(t)``):
+       what ``Master.run``'s time loop calls,
    and (c), (d) on a NULL instance (the library returns at its NULL check: the ctypes cost
-   alone). Time inside the FMU = (c) − (c on NULL), paired round by round.
-3. Lean loops on the master's own instances and buffers (``Master._build``, ``_propagate``...):
-   the same calls in the same order in one generated function, with fmpy's function objects,
-   then without ``argtypes``; and floors that only make the FMU calls. The full lean loops are
-   checked bit for bit against ``Master.run``; ``Master.run`` is timed in the same rounds.
-4. Where the time goes: C inside the FMUs / ctypes calls / the master's Python, from 2 and 3.
-5. The master's per-step numpy and Python pieces; cProfile of the loop.
-6. perf (if on PATH): user-space cpu-clock samples inside the time loops only (``perf record
-   --control``), by shared object: FMU libraries, libm, _ctypes + libffi, libpython, numpy.
+   alone). Time inside the FMU = (d) − (d on NULL), paired round by round.
+3. ``Master.run``'s loop against its floor: the master's own generated loop
+   (``Master._loop_source``) with only the FMU calls and their status checks left (no
+   gathering, no signals, no recording: not a valid simulation, a floor), through the master's
+   pointers and through fmpy's function objects; interleaved with ``Master.run``.
+4. Where the time goes: C inside the FMUs / ctypes calls / the rest of the loop, from 2 and 3.
+5. The loop's per-step numpy pieces; cProfile of the loop.
+6. perf (if on PATH): user-space cpu-clock samples inside ``Master.run``'s time loop only
+   (``perf record --control``), by shared object: FMU libraries, libm, _ctypes + libffi,
+   libpython, numpy.
 
-Uses private parts of ``trailersim.master`` (``_Unit``, ``_extracted``, ``_progress_bar``,
-``Master._build``, ``_set_parameters``, ``_propagate``, ``_gather``...) to work on exactly the
-master's set-up; if those change, this script needs the same change. master.py is not modified.
+Sections 2–5 set the system up as ``Master.run`` does, with the master's own private parts
+(``_Unit``, ``_extracted``, ``Master._build``, ``_set_parameters``, ``_propagate``,
+``_loop_source``, ``_compile_loop``); if those change, this script needs the same change.
 """
 
 from __future__ import annotations
@@ -53,7 +57,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from ctypes import CFUNCTYPE, PYFUNCTYPE, c_double, c_int, c_size_t, c_void_p, cast
+from ctypes import c_double, c_size_t, c_void_p
 from pathlib import Path
 
 import numpy as np
@@ -181,7 +185,7 @@ def system_rtf(reps, stop):
 class Rig:
     """A :class:`trailersim.Master` set up exactly as ``Master.run`` does it (same private
     methods, same order), stopped before the time loop; the units, buffers and signal table
-    are then available to the lean loops and the per-call measurements."""
+    are then available to the floors and the per-call measurements."""
 
     def __init__(self, scenario, ordering, record, stop, stop_time_defined=True):
         m = self.master = prepare(scenario, ordering, record)
@@ -223,12 +227,6 @@ class Rig:
             u.log.close()
 
 
-def raw_fn(f, keep_gil=False):
-    """The same C entry point as fmpy's ctypes function object, without ``argtypes``;
-    ``keep_gil``: a PYFUNCTYPE pointer, which does not release and re-take the GIL."""
-    return (PYFUNCTYPE if keep_gil else CFUNCTYPE)(c_int)(cast(f, c_void_p).value)
-
-
 # ------------------------------------------------------------------------------ 2. per-call costs
 
 def per_call(rounds=15, calls=3000):
@@ -243,8 +241,8 @@ def per_call(rounds=15, calls=3000):
             comp = u.component
             cv = c_void_p(comp)
             fmu = u.fmu
-            ds, gr, sr = u.f_do_step, u.f_get_real, u.f_set_real
-            rds, rgr, rsr = raw_fn(ds), raw_fn(gr), raw_fn(sr)
+            ds, gr, sr = u.f_do_step, u.f_get_real, u.f_set_real          # fmpy's, with argtypes
+            rds, rgr, rsr = u.raw_do_step, u.raw_get_real, u.raw_set_real  # the master's loop's
             ovr, no, optr = u.out_vr, u.n_out, u.out_ptr
             ivr, ni, ic = u.in_vr, u.n_in, u._in_c
             nno, nni, hd = c_size_t(no), c_size_t(ni), c_double(h)
@@ -254,7 +252,7 @@ def per_call(rounds=15, calls=3000):
 
             def base_t(k):
                 for n in range(k, k + N):
-                    t0 + n * h
+                    c_double(t0 + n * h)
                 return k
 
             def base():
@@ -264,6 +262,11 @@ def per_call(rounds=15, calls=3000):
             def step_hi(k):
                 for n in range(k, k + N):
                     fmu.doStep(t0 + n * h, h)
+                return k + N
+
+            def step_call(k):
+                for n in range(k, k + N):
+                    fmu.fmi2DoStep(comp, t0 + n * h, h, 1)
                 return k + N
 
             def step_fn(k):
@@ -336,22 +339,18 @@ def per_call(rounds=15, calls=3000):
                 for _ in range(N):
                     rsr(None, ivr, nni, ic)
 
-            timed_t = {"doStep": [("hi", step_hi), ("call", None), ("fn", step_fn), ("raw", step_raw),
+            timed_t = {"doStep": [("hi", step_hi), ("call", step_call), ("fn", step_fn), ("raw", step_raw),
                                   ("null", step_null), ("null_raw", step_null_raw)]}
             timed = {"getReal": [("hi", get_hi), ("call", get_call), ("fn", get_fn), ("raw", get_raw),
                                  ("null", get_null), ("null_raw", get_null_raw)],
                      "setReal": [("hi", set_hi), ("call", set_call), ("fn", set_fn), ("raw", set_raw),
                                  ("null", set_null), ("null_raw", set_null_raw)]}
-
-            def step_call(k):
-                for n in range(k, k + N):
-                    fmu.fmi2DoStep(comp, t0 + n * h, h, 1)
-                return k + N
-            timed_t["doStep"][1] = ("call", step_call)
-
             samples = {(fn_name, lv): [] for fn_name, lst in list(timed_t.items()) + list(timed.items())
                        for lv, _ in lst}
             for r in range(rounds + 1):  # round 0 is a warm-up
+                # the doStep loops build the time like the master's loop (float, then c_double
+                # for the pointer); the baseline includes both, so the fmpy rows are slightly
+                # under-stated by one c_double construction (~40 ns)
                 b0 = CLOCK(); base_t(0); bt = CLOCK() - b0
                 b0 = CLOCK(); base(); bb = CLOCK() - b0
                 for fn_name, lst in timed_t.items():
@@ -371,7 +370,7 @@ def per_call(rounds=15, calls=3000):
                             samples[(fn_name, lv)].append((dt - bb) / N)
             for fn_name in ("doStep", "getReal", "setReal"):
                 s = {lv: samples[(fn_name, lv)] for lv in ("hi", "call", "fn", "raw", "null", "null_raw")}
-                inside = [a - b for a, b in zip(s["fn"], s["null"])]
+                inside = [a - b for a, b in zip(s["raw"], s["null_raw"])]
                 n_vals = {"doStep": "", "getReal": f"{no} values", "setReal": f"{ni} values"}[fn_name]
                 results[(u.name, fn_name)] = {lv: med(v) for lv, v in s.items()}
                 results[(u.name, fn_name)]["inside"] = med(inside)
@@ -379,106 +378,206 @@ def per_call(rounds=15, calls=3000):
     finally:
         rig.close()
     print("| FMU | call | (a) fmpy FMU2Slave method | (b) fmpy fmi2* (_call) | (c) fmpy ctypes fn "
-          "(master) | (d) no argtypes | (c) on NULL = ctypes floor | (d) on NULL | inside the FMU "
-          "(c − c NULL) |")
+          "(argtypes) | (d) the master's pointer (Master.run's loop) | (c) on NULL | (d) on NULL = "
+          "ctypes floor | inside the FMU (d − d NULL) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for (fmu_name, fn_name), r in results.items():
         print(f"| {fmu_name} | {fn_name} {r['n']} | {r['hi']:.0f} | {r['call']:.0f} | {r['fn']:.0f} "
               f"| {r['raw']:.0f} | {r['null']:.0f} | {r['null_raw']:.0f} | {r['inside']:.0f} |")
     fn_floor = med([r["null"] for r in results.values()])
     raw_floor = med([r["null_raw"] for r in results.values()])
-    print(f"\nctypes floor per call (median over the 12 rows): {fn_floor:.0f} ns with fmpy's argtypes, "
-          f"{raw_floor:.0f} ns without; the Rust-side cost (docs/performance.md) is 40–200 ns per doStep, "
-          f"5–65 ns per get/set.")
+    print(f"\nctypes floor per call (median over the 12 rows): {fn_floor:.0f} ns through fmpy's function "
+          f"objects, {raw_floor:.0f} ns through the master's pointers; the Rust-side cost "
+          f"(docs/performance.md) is 40–200 ns per doStep, 5–65 ns per get/set.")
     return results
+
+
+# ------------------------------------------------------------------------------ 3. the loop and its floor
+
+# lines of the generated loop that move data; without them only the FMU calls remain
+_DATA_LINES = re.compile(r"^\s*(TAKE\(|VC\[\d+\] = SIG|REC\[row\] = |BREC\[row\] = )")
+
+
+def make_floor(rig, fmpy_fns=False):
+    """``Master._loop_source`` for this rig without its data movement: the same FMU calls in
+    the same order with their inline status checks (the Boolean input's change test stays; it
+    never fires), the inputs held. ``fmpy_fns``: the calls through fmpy's function objects
+    (argtypes; Python floats for the time) instead of the master's pointers."""
+    m = rig.master
+    src, env = m._loop_source(rig.order, rig.sig_values, 1, None)
+    lines = [ln for ln in src.splitlines() if not _DATA_LINES.match(ln)]
+    src = "\n".join(lines) + "\n"
+    if fmpy_fns:
+        env = dict(env)
+        for k, u in enumerate(rig.order):
+            env.update({f"DS{k}": u.f_do_step, f"SR{k}": u.f_set_real, f"GR{k}": u.f_get_real,
+                        f"SB{k}": u.f_set_bool, f"GB{k}": u.f_get_bool, f"C{k}": u.component,
+                        f"NI{k}": u.n_in, f"NO{k}": u.n_out, f"NBO{k}": u.nb_out, f"NBI{k}": u.nb_in})
+        src = src.replace("TC, HD, 1)", "t, H, 1)").replace("        TC = C_DOUBLE(t)\n", "")
+    return M._compile_loop(src, env), src
+
+
+def run_floor(scenario, ordering, record, stop, fmpy_fns=False):
+    rig = Rig(scenario, ordering, record, stop)
+    try:
+        steps, _src = make_floor(rig, fmpy_fns)
+        c0 = time.thread_time()
+        w0 = time.perf_counter()
+        for n0 in range(0, rig.n_steps, M._CHUNK):
+            steps(n0, min(n0 + M._CHUNK, rig.n_steps), None, None)
+        return time.perf_counter() - w0, time.thread_time() - c0
+    finally:
+        rig.close()
+
+
+def calls_per_step(rig):
+    """ctypes calls per step of the master's loop (setBoolean only when the value changes: ~0)."""
+    counts = {}
+    for u in rig.order:
+        counts[(u.name, "setReal")] = 1 if u.n_in else 0
+        counts[(u.name, "doStep")] = 1
+        counts[(u.name, "getReal")] = 1 if u.n_out else 0
+        counts[(u.name, "getBoolean")] = 1 if u.nb_out else 0
+    return {k: v for k, v in counts.items() if v}
+
+
+VARIANTS = [("Master.run loop", None),
+            ("floor: FMU calls only, the master's pointers", False),
+            ("floor: FMU calls only, fmpy's fns (argtypes)", True)]
+
+
+def floors(reps, stop):
+    print(f"\n## 3. Master.run's loop and its floor (the same loop with only the FMU calls), interleaved "
+          f"({stop:g} s, {reps} reps)\n")
+    configs = [(s, o, "all") for s in SCENARIOS for o in ORDERINGS] + [("zigzag", "gauss-seidel", "few")]
+    wall = {(c, v): [] for c in configs for v, _ in VARIANTS}
+    cpu = {(c, v): [] for c in configs for v, _ in VARIANTS}
+    n = round(stop / H)
+    for _ in range(reps):
+        for c in configs:
+            s, o, r = c
+            for v, fmpy_fns in VARIANTS:
+                if fmpy_fns is None:
+                    _rtf, w, cp, _su, _pp, _res = run_master(s, o, RECORDS[r], stop)
+                else:
+                    w, cp = run_floor(s, o, RECORDS[r], stop, fmpy_fns)
+                wall[(c, v)].append(w / n * 1e6)
+                cpu[(c, v)].append(cp / n * 1e6)
+    for title, d in (("wall clock", wall), ("thread CPU time", cpu)):
+        print(f"\nloop-only RTF, {title}: median (min–max), µs per step\n")
+        print("| loop | " + " | ".join(f"{s} {OS_ORD[o]} {r}" for s, o, r in configs) + " |")
+        print("|---|" + "---:|" * len(configs))
+        for v, _ in VARIANTS:
+            cells = []
+            for c in configs:
+                xs = [1e3 / x for x in d[(c, v)]]
+                cells.append(f"{med(xs):.0f} ({min(xs):.0f}–{max(xs):.0f}), {med(d[(c, v)]):.1f} µs")
+            print(f"| {v} | " + " | ".join(cells) + " |")
+    return wall, cpu, configs
+
+
+def breakdown(cpu, configs, pc):
+    print("\n## 4. Where the time goes in Master.run's loop (µs of CPU per step: the differences are taken "
+          "round by round between the interleaved runs of section 3, then the median)\n")
+    rig = Rig("zigzag", "gauss-seidel", None, stop=1.0)
+    counts = calls_per_step(rig)
+    rig.close()
+    c_us = 0.0
+    for (name, fn), k in counts.items():
+        r = pc.get((name, fn))
+        inside = r["inside"] if r else 5.0    # getBoolean of 1 value: ~5 ns (Rust bench: 1-value get)
+        c_us += k * max(inside, 0.0) / 1e3
+    print(f"{sum(counts.values())} FMU calls per step: "
+          + ", ".join(f"{n}.{f}" for (n, f) in counts) + ".\n")
+    print("| run | Master.run loop | C inside the FMUs | ctypes calls (the master's pointers) | "
+          "the rest of the loop (gathers, signals, recording, loop) | the same calls through fmpy's "
+          "function objects would add |")
+    print("|---|---:|---:|---:|---:|---:|")
+    rows = {}
+    names = [v for v, _ in VARIANTS]
+    for c in configs:
+        per = list(zip(*(cpu[(c, v)] for v in names)))   # rounds × variants
+        tot = med([x[0] for x in per])
+        ctypes_us = med([x[1] for x in per]) - c_us
+        rest = med([x[0] - x[1] for x in per])
+        argt = med([x[2] - x[1] for x in per])
+        rows[c] = dict(tot=tot, c=c_us, ctypes=ctypes_us, rest=rest, argtypes=argt)
+        pct = lambda x: f"{x:.1f} ({100 * x / tot:.0f} %)"
+        s, o, r = c
+        print(f"| {s} {OS_ORD[o]} {r} | {tot:.1f} | {pct(c_us)} | {pct(ctypes_us)} | {pct(rest)} "
+              f"| +{argt:.1f} |")
+    print("\nC: Σ over the calls of section 2's 'inside the FMU'. ctypes: the calls-only floor through the "
+          "master's pointers minus C (includes the bare `for` loop, the time's c_double and the inline "
+          "status checks). rest: Master.run's loop minus that floor (np.take gathers, the table-driven "
+          "signals, the whole-row recording and the per-500-steps column selection). The first three "
+          "columns add up to the loop. Last column: the fmpy-function floor minus the pointer floor "
+          "(fmpy's argtypes conversion and GIL release, which the loop no longer pays).")
+    return rows, c_us
 
 
 # ------------------------------------------------------------------------------ 5. pieces, profile
 
 def numpy_pieces(rounds=15, N=3000):
-    print(f"\n### The master's per-step numpy/Python pieces (ns of thread CPU time, median of {rounds} rounds)\n")
+    print(f"\n### The loop's per-step pieces (ns of thread CPU time, median of {rounds} rounds)\n")
     rig = Rig("zigzag", "gauss-seidel", None, stop=1.0)
     m = rig.master
     try:
         hitch = rig.units["hitch"]
-        motor = rig.units["motor"]
         vals, take = m.vals, m._take
-        sig_slots, sig_row = m._sig_slots, rig.sig_values[1]
         rslots = np.array([sl for _, sl in m._rec_real], dtype=np.intp)
-        rslots3 = rslots[:3]
-        rec = np.empty((N + 1, len(rslots)))
-        rec3 = np.empty((N + 1, 3))
         rec_all = np.empty((N + 1, len(vals)))
+        chunk = np.empty((M._CHUNK + 1, len(vals)))
+        rec = np.empty((M._CHUNK + 1, len(rslots)))
         vc = m._vals_c
-        gather, set_inputs, get_outputs = m._gather, m._set_inputs, m._get_outputs
-        sig_i = int(sig_slots[0])
+        sig_i = int(m._sig_slots[0])
+        sr, gr = hitch.raw_set_real, hitch.raw_get_real
+        cv, ivr, nni, ic = c_void_p(hitch.component), hitch.in_vr, c_size_t(hitch.n_in), hitch._in_c
+        ovr, nno, optr = hitch.out_vr, c_size_t(hitch.n_out), hitch.out_ptr
+        t0, h = rig.t0, rig.h
 
         def f_take():
             for _ in range(N):
                 take(hitch.in_src, out=hitch.in_buf)
 
-        def f_sig():
-            for _ in range(N):
-                vals[sig_slots] = sig_row
-
-        def f_rec():
-            for k in range(N):
-                rec[k] = vals[rslots]
-
-        def f_rec3():
-            for k in range(N):
-                rec3[k] = vals[rslots3]
-
         def f_rowcopy():
             for k in range(N):
                 rec_all[k] = vals
 
-        def f_bytes():
-            for _ in range(N):
-                bytes(motor._bin_c) != motor.bin_last
-
-        def f_gather_m():
-            for _ in range(N):
-                gather(hitch)
-
-        def f_set_m():
-            for _ in range(N):
-                set_inputs(hitch, 0.0)
-
-        def f_get_m():
-            for _ in range(N):
-                get_outputs(hitch, 0.0)
-
-        def f_set_fn():
-            f, c, vr, n, b = hitch.f_set_real, hitch.component, hitch.in_vr, hitch.n_in, hitch._in_c
-            for _ in range(N):
-                f(c, vr, n, b)
-
-        def f_get_fn():
-            f, c, vr, n, b = hitch.f_get_real, hitch.component, hitch.out_vr, hitch.n_out, hitch.out_ptr
-            for _ in range(N):
-                f(c, vr, n, b)
+        def f_select():   # per step: one column selection of a chunk, divided by its steps
+            for _ in range(N // M._CHUNK):
+                rec[:M._CHUNK] = chunk[:M._CHUNK, rslots]
+            for _ in range(N - N // M._CHUNK):
+                pass
 
         def f_ctsig():
             x = 0.01
             for _ in range(N):
                 vc[sig_i] = x
 
+        def f_time():
+            for n in range(N):
+                c_double(t0 + n * h)
+
+        def f_set():
+            for _ in range(N):
+                if sr(cv, ivr, nni, ic):
+                    raise RuntimeError
+
+        def f_get():
+            for _ in range(N):
+                if gr(cv, ovr, nno, optr):
+                    raise RuntimeError
+
         def base():
             for _ in range(N):
                 pass
-        tests = [("np.take of the hitch's 15 inputs (Master._gather)", f_take),
-                 ("vals[sig_slots] = sig_values[n+1] (2 signals)", f_sig),
-                 (f"rec[k] = vals[rslots] ({len(rslots)} recorded)", f_rec),
-                 ("rec[k] = vals[rslots] (3 recorded)", f_rec3),
-                 (f"rec[k] = vals (whole row, {len(vals)} slots)", f_rowcopy),
-                 ("one signal through the ctypes array: vals_c[i] = x", f_ctsig),
-                 ("bytes(motor._bin_c) != bin_last", f_bytes),
-                 ("Master._gather(hitch) (method call + take)", f_gather_m),
-                 ("Master._set_inputs(hitch) (method call + setReal)", f_set_m),
-                 ("bare fmpy setReal ctypes call of the hitch (15 values)", f_set_fn),
-                 ("Master._get_outputs(hitch) (method + getReal + getBoolean)", f_get_m),
-                 ("bare fmpy getReal ctypes call of the hitch", f_get_fn)]
+        tests = [("np.take of the hitch's 15 inputs", f_take),
+                 (f"REC[row] = VALS (whole row, {len(vals)} slots)", f_rowcopy),
+                 (f"column selection of a {M._CHUNK}-step chunk ({len(rslots)} recorded), per step", f_select),
+                 ("one signal through the ctypes array: VC[i] = x", f_ctsig),
+                 ("the step's time: c_double(t0 + n·h)", f_time),
+                 ("hitch setReal through the master's pointer, status tested (15 values)", f_set),
+                 ("hitch getReal through the master's pointer, status tested", f_get)]
         res = {name: [] for name, _ in tests}
         for r in range(rounds + 1):
             a = CLOCK(); base(); b = CLOCK() - a
@@ -513,256 +612,21 @@ def profile(stop):
     rows.sort(key=lambda kv: -kv[1][2])
     print(f"loop profiled {prof:.2f} s vs {plain:.2f} s unprofiled ({prof / plain:.1f}×: the profiler's hook "
           f"inflates every Python-level call; read the shares). cProfile does not see ctypes calls: "
-          f"their time is in the calling function's own time. Profiling starts inside Master.run, so "
-          f"Master.run's own lines (the loop, the 4 fmi2DoStep ctypes calls, recording) are the remainder.\n")
+          f"their time is in the calling function's own time, here the generated `steps`.\n")
     print("| function | calls/step | share of the profiled loop | own µs/step (profiled) |")
     print("|---|---:|---:|---:|")
-    print(f"| `Master.run` own lines (loop, 4 × fmi2DoStep ctypes call, signals, recording) | 1 "
+    print(f"| `Master.run` own lines (the chunk loop, column selection, progress) | "
           f"| {100 * (prof - seen) / prof:.1f} % | {(prof - seen) / steps * 1e6:.2f} |")
     for (file, line, fn), (cc, nc, tt, ct, callers) in rows[:7]:
         label = f"{Path(file).name}:{line} {fn}" if line else fn
-        print(f"| `{label}` | {nc / steps:.2f} | {100 * tt / prof:.1f} % | {tt / steps * 1e6:.2f} |")
-
-
-# ------------------------------------------------------------------------------ 4. lean loops
-
-def make_lean(rig, raw=True, data=True, record=True):
-    """Generate one function doing the master's time loop for this rig: the same C calls in
-    the same order, inlined, on the master's own buffers. ``raw``: ctypes function pointers
-    without argtypes and pre-converted arguments (``"keep_gil"``: PYFUNCTYPE pointers, which keep
-    the GIL); ``data=False``: only the FMU calls (no
-    gathering, no signals, no recording: not a valid simulation, a floor)."""
-    m = rig.master
-    env = {"take": m._take, "fail": _fail, "C_DOUBLE": c_double, "VALS": m.vals, "BV": m._bvals_c,
-           "H": rig.h, "HD": c_double(rig.h)}
-    lines = []
-    ind = " " * 8
-    jacobi = m.ordering == "jacobi"
-
-    def call(k, fn_attr, args, what):
-        f = getattr(rig.order[k], fn_attr)
-        env[f"F{k}_{what}"] = raw_fn(f, raw == "keep_gil") if raw else f
-        lines.append(f"{ind}if F{k}_{what}({args}) > 1: fail(U{k}, '{what}', n)")
-
-    for k, u in enumerate(rig.order):
-        env[f"U{k}"] = u
-        env[f"C{k}"] = c_void_p(u.component) if raw else u.component
-        env[f"IDX{k}"], env[f"IBUF{k}"], env[f"IVR{k}"], env[f"IC{k}"] = u.in_src, u.in_buf, u.in_vr, u._in_c
-        env[f"NI{k}"] = c_size_t(u.n_in) if raw else u.n_in
-        env[f"OVR{k}"], env[f"OPTR{k}"] = u.out_vr, u.out_ptr
-        env[f"NO{k}"] = c_size_t(u.n_out) if raw else u.n_out
-        env[f"BOVR{k}"], env[f"BOPTR{k}"] = u.bout_vr, u.bout_ptr
-        env[f"NBO{k}"] = c_size_t(u.nb_out) if raw else u.nb_out
-        env[f"BIVR{k}"], env[f"BIC{k}"] = u.bin_vr, u._bin_c
-        env[f"NBI{k}"] = c_size_t(u.nb_in) if raw else u.nb_in
-        env[f"BSRC{k}"] = [int(i) for i in u.bin_src]
-
-    def gather(k):
-        u = rig.order[k]
-        if data and u.n_in:
-            lines.append(f"{ind}take(IDX{k}, out=IBUF{k})")
-
-    def set_in(k):
-        u = rig.order[k]
-        if u.n_in:
-            call(k, "f_set_real", f"C{k}, IVR{k}, NI{k}, IC{k}", "fmi2SetReal")
-        if u.nb_in and data:
-            # as Master._set_inputs: set only when the value changed since the last set
-            if u.nb_in == 1:
-                i = env[f"BSRC{k}"][0]
-                lines.append(f"{ind}b = BV[{i}]")
-                lines.append(f"{ind}if b != LAST[{k}]:")
-                lines.append(f"{ind}    IC_B{k}[0] = b; LAST[{k}] = b")
-                env[f"IC_B{k}"] = u._bin_c
-                ind2 = ind + "    "
-                f = raw_fn(u.f_set_bool, raw == "keep_gil") if raw else u.f_set_bool
-                env[f"F{k}_fmi2SetBoolean"] = f
-                lines.append(f"{ind2}if F{k}_fmi2SetBoolean(C{k}, BIVR{k}, NBI{k}, BIC{k}) > 1: "
-                             f"fail(U{k}, 'fmi2SetBoolean', n)")
-            else:
-                raise NotImplementedError("lean loop: more than one Boolean input per FMU")
-
-    def step(k):
-        call(k, "f_do_step", f"C{k}, t, {'HD' if raw else 'H'}, 1", "fmi2DoStep")
-
-    def get_out(k):
-        u = rig.order[k]
-        if u.n_out:
-            call(k, "f_get_real", f"C{k}, OVR{k}, NO{k}, OPTR{k}", "fmi2GetReal")
-        if u.nb_out:
-            call(k, "f_get_bool", f"C{k}, BOVR{k}, NBO{k}, BOPTR{k}", "fmi2GetBoolean")
-
-    lines.append("    for n in range(n_steps):")
-    lines.append(f"{ind}t = C_DOUBLE(t0 + n * H)" if raw else f"{ind}t = t0 + n * H")
-    ks = range(len(rig.order))
-    if jacobi:
-        for k in ks:
-            gather(k)
-        for k in ks:
-            set_in(k)
-        for k in ks:
-            step(k)
-        for k in ks:
-            get_out(k)
-    else:
-        for k in ks:
-            gather(k)
-            set_in(k)
-            step(k)
-            get_out(k)
-    # the driven inputs' values at t_{n+1}: only the columns that change (writing a constant
-    # again is a no-op), through the ctypes array
-    if data:
-        vc = m._vals_c
-        env["VC"] = vc
-        for j, slot in enumerate(m._sig_slots):
-            col = rig.sig_values[:, j]
-            if np.all(col == col[0]):
-                continue
-            env[f"SIG{j}"] = col.tolist()
-            lines.append(f"{ind}VC[{int(slot)}] = SIG{j}[n + 1]")
-        if record:
-            lines.append(f"{ind}REC[n + 1] = VALS")
-            if m._rec_bool:
-                lines.append(f"{ind}BREC[n + 1] = BVALS")
-    src = "def loop(n_steps, t0, LAST, REC, BREC, BVALS):\n" + "\n".join(lines) + "\n"
-    ns = dict(env)
-    exec(compile(src, "<lean loop>", "exec"), ns)
-    return ns["loop"], src
-
-
-def _fail(u, call, n):
-    raise M.CoSimulationError(f"{u.name}: {call} at step {n} refused: {u.log.last()}")
-
-
-def run_lean(scenario, ordering, record, stop, raw=True, data=True):
-    rig = Rig(scenario, ordering, record, stop)
-    try:
-        m = rig.master
-        loop, _src = make_lean(rig, raw=raw, data=data)
-        n = rig.n_steps
-        REC = np.empty((n + 1, len(m.vals)))
-        BREC = np.empty((n + 1, len(m.bvals)), dtype=m.bvals.dtype)
-        REC[0] = m.vals
-        BREC[0] = m.bvals
-        # Master._set_inputs sets a Boolean input only when it differs from the last value set
-        last = {k: (int(u._bin_c[0]) if u.nb_in else None) for k, u in enumerate(rig.order)}
-        c0 = time.thread_time()
-        w0 = time.perf_counter()
-        loop(n, rig.t0, last, REC, BREC, m.bvals)
-        wall = time.perf_counter() - w0
-        cpu = time.thread_time() - c0
-        rec = {name: REC[:, sl].copy() for name, sl in m._rec_real}
-        rec.update({name: BREC[:, sl].astype(float) for name, sl in m._rec_bool})
-        return wall, cpu, rec
-    finally:
-        rig.close()
-
-
-def calls_per_step(rig):
-    """ctypes calls per step of the master's loop (setBoolean only when the value changes: ~0)."""
-    counts = {}
-    for u in rig.order:
-        counts[(u.name, "setReal")] = 1 if u.n_in else 0
-        counts[(u.name, "doStep")] = 1
-        counts[(u.name, "getReal")] = 1 if u.n_out else 0
-        counts[(u.name, "getBoolean")] = 1 if u.nb_out else 0
-    return {k: v for k, v in counts.items() if v}
-
-
-VARIANTS = [("Master.run loop", None),
-            ("lean, fmpy's ctypes fns (argtypes)", dict(raw=False, data=True)),
-            ("lean, no argtypes", dict(raw=True, data=True)),
-            ("lean, no argtypes, GIL kept (PYFUNCTYPE)", dict(raw="keep_gil", data=True)),
-            ("floor: FMU calls only, fmpy's fns", dict(raw=False, data=False)),
-            ("floor: FMU calls only, no argtypes", dict(raw=True, data=False))]
-
-
-def lean(reps, stop):
-    print(f"\n## 3. Lean loops on the master's own instances and buffers, interleaved with Master.run "
-          f"({stop:g} s, {reps} reps)\n")
-    configs = [(s, o, "all") for s in SCENARIOS for o in ORDERINGS] + [("zigzag", "gauss-seidel", "few")]
-    wall = {(c, v): [] for c in configs for v, _ in VARIANTS}
-    cpu = {(c, v): [] for c in configs for v, _ in VARIANTS}
-    print("check of the full lean loops against Master.run (max |difference| over all recorded "
-          "variables and samples):")
-    for c in configs:
-        s, o, r = c
-        ref = prepare(s, o, RECORDS[r]).run(stop, progress=False)
-        for v, kw in VARIANTS[1:4]:
-            _w, _c, rec = run_lean(s, o, RECORDS[r], stop, **kw)
-            diff = max(float(np.max(np.abs(rec[nm] - ref[nm]))) for nm in ref.values)
-            print(f"  {s} {OS_ORD[o]} {r}, {v}: {diff:.3g}"
-                  f"{'  (bit-identical)' if diff == 0 else '  MISMATCH'}")
-    n = round(stop / H)
-    for _ in range(reps):
-        for c in configs:
-            s, o, r = c
-            for v, kw in VARIANTS:
-                if kw is None:
-                    _rtf, w, cp, _su, _pp, _res = run_master(s, o, RECORDS[r], stop)
-                else:
-                    w, cp, _rec = run_lean(s, o, RECORDS[r], stop, **kw)
-                wall[(c, v)].append(w / n * 1e6)
-                cpu[(c, v)].append(cp / n * 1e6)
-    for title, d in (("wall clock", wall), ("thread CPU time", cpu)):
-        print(f"\nloop-only RTF, {title}: median (min–max), µs per step\n")
-        print("| loop | " + " | ".join(f"{s} {OS_ORD[o]} {r}" for s, o, r in configs) + " |")
-        print("|---|" + "---:|" * len(configs))
-        for v, kw in VARIANTS:
-            cells = []
-            for c in configs:
-                xs = [1e3 / x for x in d[(c, v)]]
-                cells.append(f"{med(xs):.0f} ({min(xs):.0f}–{max(xs):.0f}), {med(d[(c, v)]):.1f} µs")
-            print(f"| {v} | " + " | ".join(cells) + " |")
-    return wall, cpu, configs
-
-
-def breakdown(cpu, configs, pc):
-    print("\n## 4. Where the time goes in Master.run's loop (µs of CPU per step: the differences are taken "
-          "round by round between the interleaved runs of section 3, then the median)\n")
-    rig = Rig("zigzag", "gauss-seidel", None, stop=1.0)
-    counts = calls_per_step(rig)
-    rig.close()
-    c_us = 0.0
-    for (name, fn), k in counts.items():
-        r = pc.get((name, fn))
-        inside = r["inside"] if r else 5.0    # getBoolean of 1 value: ~5 ns (Rust bench: 1-value get)
-        c_us += k * max(inside, 0.0) / 1e3
-    print(f"{sum(counts.values())} FMU calls per step: "
-          + ", ".join(f"{n}.{f}" for (n, f) in counts) + ".\n")
-    print("| run | Master.run loop | C inside the FMUs | ctypes calls (fmpy's function objects) | "
-          "of which fmpy's argtypes conversion | master's Python: removable | lean loop's data movement |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    rows = {}
-    names = [v for v, _ in VARIANTS]
-    for c in configs:
-        per = list(zip(*(cpu[(c, v)] for v in names)))   # rounds × variants
-        tot = med([x[0] for x in per])
-        ctypes_us = med([x[4] for x in per]) - c_us
-        argt = med([x[4] - x[5] for x in per])
-        removable = med([x[0] - x[1] for x in per])
-        lean_data = med([x[1] - x[4] for x in per])
-        rows[c] = dict(tot=tot, c=c_us, ctypes=ctypes_us, removable=removable, lean_data=lean_data,
-                       argtypes=argt)
-        pct = lambda x: f"{x:.1f} ({100 * x / tot:.0f} %)"
-        s, o, r = c
-        print(f"| {s} {OS_ORD[o]} {r} | {tot:.1f} | {pct(c_us)} | {pct(ctypes_us)} | {pct(argt)} "
-              f"| {pct(removable)} | {pct(lean_data)} |")
-    print("\nC: Σ over the calls of section 2's 'inside the FMU'. ctypes: the calls-only floor with fmpy's "
-          "function objects minus C (includes a bare `for` loop and the status checks). argtypes: that floor "
-          "minus the floor without argtypes. removable: Master.run minus the lean loop that makes the same "
-          "calls through the same function objects (per-FMU method calls and attribute look-ups, fancy-index "
-          "recording). data movement: lean loop minus its floor (np.take gathers, the recorded row, the "
-          "table-driven signal). The columns C + ctypes + removable + data movement add up to the loop.")
-    return rows, c_us
+        print(f"| `{label}` | {nc / steps:.3g} | {100 * tt / prof:.1f} % | {tt / steps * 1e6:.2f} |")
 
 
 # ------------------------------------------------------------------------------ 6. perf
 
-def perf_child(stop, kind):
-    """Runs under ``perf record -D -1 --control``: sampling is switched on only inside the
-    time loops (Master.run's, through LoopTimer; or the lean loop)."""
+def perf_child(stop):
+    """Runs under ``perf record -D -1 --control``: sampling is switched on only inside
+    Master.run's time loop (through LoopTimer)."""
     ctl, ack = os.environ["BENCH_PERF_CTL"], os.environ["BENCH_PERF_ACK"]
     run_master("zigzag", "gauss-seidel", None, 0.1)   # warm-up, unzip
     fc, fa = open(ctl, "w"), open(ack)
@@ -774,26 +638,11 @@ def perf_child(stop, kind):
         fc.write("disable\n"); fc.flush(); fa.readline()
     cpu = steps = 0
     for _ in range(3):
-        if kind == "lean":
-            r = Rig("zigzag", "gauss-seidel", None, stop)
-            m = r.master
-            lp = make_lean(r, raw=True, data=True)[0]
-            REC = np.empty((r.n_steps + 1, len(m.vals)))
-            BREC = np.empty((r.n_steps + 1, len(m.bvals)), dtype=m.bvals.dtype)
-            last = {k: (int(u._bin_c[0]) if u.nb_in else None) for k, u in enumerate(r.order)}
-            on()
-            c0 = time.thread_time()
-            lp(r.n_steps, r.t0, last, REC, BREC, m.bvals)
-            cpu += time.thread_time() - c0
-            off()
-            steps += r.n_steps
-            r.close()
-        else:
-            LoopTimer.on_start, LoopTimer.on_stop = on, off
-            _rtf, _w, c, _su, _pp, res = run_master("zigzag", "gauss-seidel", None, stop)
-            LoopTimer.on_start = LoopTimer.on_stop = None
-            cpu += c
-            steps += res.meta["steps"]
+        LoopTimer.on_start, LoopTimer.on_stop = on, off
+        _rtf, _w, c, _su, _pp, res = run_master("zigzag", "gauss-seidel", None, stop)
+        LoopTimer.on_start = LoopTimer.on_stop = None
+        cpu += c
+        steps += res.meta["steps"]
     fc.close(); fa.close()
     print(f"CPU_US_PER_STEP {cpu / steps * 1e6:.3f}")
 
@@ -823,17 +672,17 @@ def perf_section(stop):
     if not perf:
         print("\n## 6. perf: not on PATH, skipped")
         return None
-    print(f"\n## 6. perf: user-space cpu-clock samples inside the time loops only (zigzag, GS, all "
+    print(f"\n## 6. perf: user-space cpu-clock samples inside Master.run's time loop only (zigzag, GS, all "
           f"variables, 3 × {stop:g} s)\n")
     out = {}
-    for kind in ("master", "lean"):
+    for kind in ("master",):
         with tempfile.TemporaryDirectory() as d:
             ctl, ack, data = os.path.join(d, "ctl"), os.path.join(d, "ack"), os.path.join(d, "perf.data")
             os.mkfifo(ctl); os.mkfifo(ack)
             env = dict(os.environ, BENCH_PERF_CTL=ctl, BENCH_PERF_ACK=ack)
             cmd = [perf, "record", "-q", "-e", "cpu-clock:u", "-F", "10000", "-D", "-1",
                    f"--control=fifo:{ctl},{ack}", "-o", data, "--",
-                   sys.executable, __file__, "--perf-child", kind, "--stop", str(stop)]
+                   sys.executable, __file__, "--perf-child", "--stop", str(stop)]
             p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
             mcpu = re.search(r"CPU_US_PER_STEP ([0-9.]+)", p.stdout)
             if p.returncode or not mcpu:
@@ -860,7 +709,7 @@ def perf_section(stop):
             if mm and float(mm.group(1)) >= 1.0:
                 top.append(f"{float(mm.group(1)):5.1f} %  {mm.group(2)}  {mm.group(3)}")
         out[kind] = (us, groups, fmu_sym)
-        print(f"**{'Master.run' if kind == 'master' else 'lean loop, no argtypes'}**: {us:.1f} µs of CPU per step\n")
+        print(f"**Master.run**: {us:.1f} µs of CPU per step\n")
         print("| shared object | share | µs/step |")
         print("|---|---:|---:|")
         for g, pct in groups.items():
@@ -884,12 +733,12 @@ def main():
     ap.add_argument("--quick", action="store_true", help="3 reps of 3 s, no perf")
     ap.add_argument("--no-perf", action="store_true")
     ap.add_argument("--no-profile", action="store_true")
-    ap.add_argument("--no-lean", action="store_true")
+    ap.add_argument("--no-floor", action="store_true", help="skip sections 3 and 4")
     ap.add_argument("--sections", default="123456", help="which sections to run, e.g. 16")
-    ap.add_argument("--perf-child", choices=("master", "lean"), help=argparse.SUPPRESS)
+    ap.add_argument("--perf-child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.perf_child:
-        perf_child(a.stop, a.perf_child)
+        perf_child(a.stop)
         return
     if a.quick:
         a.reps, a.stop, a.no_perf = 3, 3.0, True
@@ -900,17 +749,17 @@ def main():
     sec = set(a.sections)
     if a.no_perf:
         sec.discard("6")
-    if a.no_lean:
+    if a.no_floor:
         sec -= {"3", "4"}
     rtf = system_rtf(a.reps, a.stop) if "1" in sec else None
     pc = per_call() if ("2" in sec or "4" in sec) else None
-    lean_wall = None
+    floor_cpu = None
     if "3" in sec or "4" in sec:
-        lean_wall, lean_cpu, configs = lean(a.reps, a.stop)
+        _floor_wall, floor_cpu, configs = floors(a.reps, a.stop)
         if "4" in sec:
-            breakdown(lean_cpu, configs, pc)
+            breakdown(floor_cpu, configs, pc)
     if "5" in sec:
-        print("\n## 5. The master's per-step pieces, and a profile")
+        print("\n## 5. The loop's per-step pieces, and a profile")
         numpy_pieces()
         if not a.no_profile:
             profile(a.stop)
@@ -920,17 +769,18 @@ def main():
     if rtf:
         allr = [x for d in rtf.values() for x in d["rtf"]]
         gs = [x for (s, o, r), d in rtf.items() if o == "gauss-seidel" for x in d["rtf"]]
+        loop = [x for d in rtf.values() for x in d["loop"]]
         print(f"Master.run RTF (Result.real_time_factor) over all configurations: median {med(allr):.1f} "
               f"(min {min(allr):.1f}, max {max(allr):.1f}); default Gauss–Seidel: median {med(gs):.1f}; "
-              f"target ≥ {TARGET_RTF:g}: {sum(x >= TARGET_RTF for x in allr)}/{len(allr)} runs meet it.")
-    if lean_wall:
-        for v, _ in VARIANTS[1:4]:
-            xs = [1e3 / med(lean_wall[(c, v)]) for c in configs]
-            sp = [med([b / a for a, b in zip(lean_cpu[(c, v)], lean_cpu[(c, VARIANTS[0][0])])])
-                  for c in configs]
-            print(f"{v}: loop-only RTF {min(xs):.0f}–{max(xs):.0f} (wall); "
-                  f"{min(sp):.1f}–{max(sp):.1f}× faster than the Master.run loop in the same rounds "
-                  f"(CPU time); bit-identical results.")
+              f"loop only: median {med(loop):.1f}; target ≥ {TARGET_RTF:g}: "
+              f"{sum(x >= TARGET_RTF for x in allr)}/{len(allr)} runs meet it.")
+    if floor_cpu:
+        loop_v, floor_v, fmpy_v = (v for v, _ in VARIANTS)
+        share = [med([f / l for l, f in zip(floor_cpu[(c, loop_v)], floor_cpu[(c, floor_v)])])
+                 for c in configs]
+        us = [med(floor_cpu[(c, loop_v)]) for c in configs]
+        print(f"Master.run's loop: {min(us):.1f}–{max(us):.1f} µs of CPU per step, of which the 13 FMU calls "
+              f"(their floor) are {100 * min(share):.0f}–{100 * max(share):.0f} %.")
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
           f"bench took {time.perf_counter() - t_start:.0f} s")
 

@@ -9,9 +9,24 @@ numpy vector ``vals``; each FMU's outputs occupy a contiguous slice of it, so on
 gathered from ``vals`` with one precomputed index array (``np.take``) into a buffer that one
 ``fmi2SetReal`` hands over. Booleans (``hitch.enable → motor.enable``) go the same way
 through ``fmi2GetBoolean``/``fmi2SetBoolean`` (set only when the value changes). Value
-references, ctypes arrays and pointers are built once; the hot loop calls fmpy's loaded C
-functions (``FMU2Slave._functions``) directly and checks the status itself, so an error names
-the component, the call and the time, with the FMU's last log message.
+references, ctypes arrays and pointers are built once.
+
+The time loop. fmpy loads each FMU's library (``FMU2Slave.dll``); the loop calls its
+``fmi2DoStep``, ``fmi2GetReal``/``SetReal`` and ``fmi2GetBoolean``/``SetBoolean`` through
+plain ctypes pointers resolved from that library (restype ``int``, no ``argtypes``: the
+arguments are ctypes objects built once, ``c_void_p`` instance, ``c_size_t`` counts, the
+arrays, ``c_double(h)``, and one ``c_double(t)`` per step, so no converter runs per call; the
+pointers keep the GIL over the ~0.1 µs calls, the FMUs' logger callback re-enters it). Per
+run, the step of this system, ordering and recording is generated as one flat Python function
+(:meth:`Master._loop_source`: the calls of every FMU in order, the status of each checked
+inline, the table-driven signals written, the whole ``vals`` row recorded; the columns are
+selected every 500 steps, when the progress bar moves). A status other than OK goes to
+:func:`_refused`: ``fmi2Warning`` goes on (the message is in the FMU's log), anything else
+stops the run with :class:`CoSimulationError` naming the component, the call and the time,
+with the FMU's last log message (fmpy's ``FMICallException`` as its cause). The transfers
+between FMUs stay methods (``_gather``, ``_set_inputs``, ``_get_outputs``; ``unit.f_do_step``
+is fmpy's function object): initialisation uses them, and a subclass that overrides them, or
+wraps ``f_do_step``, gets a loop that calls its versions (``ssp.compare.EngineMaster``).
 
 Orderings (``ordering=``):
 
@@ -90,16 +105,19 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import hashlib
+import linecache
 import shutil
 import sys
 from pathlib import Path
 import time as _time
-from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p, cast
+from ctypes import PYFUNCTYPE, POINTER, byref, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fmpy import extract
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -111,6 +129,33 @@ STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 class CoSimulationError(RuntimeError):
     """An FMU refused a call (status Discard, Error or Fatal)."""
+
+
+def _status_name(status) -> str:
+    return STATUS[status] if 0 <= status < 6 else str(status)
+
+
+def _refusal(name, call, status, t, log) -> CoSimulationError:
+    msg = f"{name}: {call} at t = {t:.6g} s returned {_status_name(status)}: {log.last()}"
+    if status == 2 and call == "fmi2DoStep":
+        msg += (" — the run stops here: the FMU could not complete the step (fmi2Discard) and "
+                "this fixed-step master has no smaller step to retry it with")
+    return CoSimulationError(msg)
+
+
+def _refused(u, call, status, t):
+    """A status other than OK from ``call`` of unit ``u`` at ``t``, in the time loop:
+    ``fmi2Warning`` goes on (the FMU logged why), anything else raises
+    :class:`CoSimulationError` (fmpy's ``FMICallException`` for the same status as its cause;
+    the call is not repeated, a refused ``fmi2DoStep`` must not be issued twice)."""
+    if status == 1:
+        return
+    raise _refusal(u.name, call, status, t, u.log) from FMICallException(call, status)
+
+
+# Pointers to the FMUs' functions without fmpy's argtypes (no per-argument converter runs);
+# PYFUNCTYPE keeps the GIL over the call (the FMUs' logger callback takes it re-entrantly).
+_RAW_FN = PYFUNCTYPE(c_int)
 
 
 # ------------------------------------------------------------------------------ logging
@@ -283,11 +328,20 @@ class _Unit:
         self.fmu = FMU2Slave(guid=self.info.guid, unzipDirectory=unzipdir,
                              modelIdentifier=self.info.model_identifier, instanceName=name)
         f = self.fmu._functions
+        # fmpy's ctypes function objects (with argtypes): initialisation and the transfer
+        # methods; a subclass may wrap f_do_step
         self.f_get_real = f["fmi2GetReal"]
         self.f_set_real = f["fmi2SetReal"]
         self.f_get_bool = f["fmi2GetBoolean"]
         self.f_set_bool = f["fmi2SetBoolean"]
-        self.f_do_step = f["fmi2DoStep"]
+        self.f_do_step = self.fmpy_do_step = f["fmi2DoStep"]
+        # the same entry points of the loaded library for the time loop: no argtypes
+        dll = self.fmu.dll
+        self.raw_get_real = _RAW_FN(("fmi2GetReal", dll))
+        self.raw_set_real = _RAW_FN(("fmi2SetReal", dll))
+        self.raw_get_bool = _RAW_FN(("fmi2GetBoolean", dll))
+        self.raw_set_bool = _RAW_FN(("fmi2SetBoolean", dll))
+        self.raw_do_step = _RAW_FN(("fmi2DoStep", dll))
         # filled by the master
         self.out_names: list[str] = []
         self.in_names: list[str] = []
@@ -295,10 +349,8 @@ class _Unit:
         self.bin_names: list[str] = []
 
     def check(self, status, call, t):
-        if status > 1:
-            raise CoSimulationError(
-                f"{self.name}: {call} at t = {t:.6g} s returned {STATUS[status] if status < 6 else status}: "
-                f"{self.log.last()}")
+        if status and status != 1:
+            raise _refusal(self.name, call, status, t, self.log) from FMICallException(call, status)
 
 
 class Master:
@@ -481,7 +533,7 @@ class Master:
     def _set_inputs(u, t, force_bool=False):
         if u.n_in:
             st = u.f_set_real(u.component, u.in_vr, u.n_in, u._in_c)
-            if st > 1:
+            if st:
                 u.check(st, "fmi2SetReal", t)
         if u.nb_in:
             now = bytes(u._bin_c)
@@ -493,7 +545,7 @@ class Master:
     def _get_outputs(u, t):
         if u.n_out:
             st = u.f_get_real(u.component, u.out_vr, u.n_out, u.out_ptr)
-            if st > 1:
+            if st:
                 u.check(st, "fmi2GetReal", t)
         if u.nb_out:
             u.check(u.f_get_bool(u.component, u.bout_vr, u.nb_out, u.bout_ptr), "fmi2GetBoolean", t)
@@ -515,6 +567,148 @@ class Master:
                 self._set_inputs(u, t, force_bool=True)
                 self._get_outputs(u, t)
         self.init_passes = passes + 1
+
+    # -- the time loop ---------------------------------------------------------------------
+
+    _TRANSFERS = ("_gather", "_set_inputs", "_get_outputs")
+
+    def _loop_source(self, order: list[_Unit], sig_values: np.ndarray, every: int,
+                     stop: tuple[int, float] | None) -> tuple[str, dict]:
+        """The source of the time loop of this run and the names it uses.
+
+        ``steps(n0, n1, REC, BREC)`` runs steps ``n0 … n1-1`` (from ``t0 + n0·h``): per step
+        and FMU, in the ordering's sequence, the Real inputs gathered from ``vals``
+        (``np.take``), fmi2SetReal, fmi2SetBoolean if a Boolean input changed, fmi2DoStep,
+        fmi2GetReal into the FMU's slice of ``vals``, fmi2GetBoolean; then the table-driven
+        signals at ``t_{n+1}``, and (every ``every`` steps) the whole rows ``vals`` → ``REC[row]``,
+        ``bvals`` → ``BREC[row]``. It returns ``(steps done, rows written, stopped)``,
+        ``stopped`` when ``stop = (slot, level)`` was reached (that row is always written).
+        Every call's status is tested inline; :func:`_refused` handles a non-OK one.
+
+        The C functions are called through :data:`_RAW_FN` pointers with prebuilt ctypes
+        arguments. If a subclass overrides one of ``_gather``, ``_set_inputs``,
+        ``_get_outputs``, the loop calls those three methods instead (all three: they share the
+        Boolean inputs' last-set record); a unit whose ``f_do_step`` is not fmpy's function
+        object any more is stepped through it, with Python floats ``t`` and ``h``.
+        """
+        hooked = any(getattr(type(self), m) is not getattr(Master, m) for m in self._TRANSFERS)
+        env = {"refused": _refused, "C_DOUBLE": c_double, "TAKE": self._take,
+               "VALS": self.vals, "BVALS": self.bvals, "VC": self._vals_c, "BV": self._bvals_c,
+               "T0": self.t0, "H": self.h, "HD": c_double(self.h), "EVERY": every}
+        if hooked:
+            env.update(GATHER=self._gather, SET_INPUTS=self._set_inputs,
+                       GET_OUTPUTS=self._get_outputs)
+        body: list[str] = []
+        raw_step = False
+
+        def call(k, fn, args, what, ind=""):
+            body.append(f"{ind}st = {fn}{k}({args})")
+            body.append(f"{ind}if st: refused(U{k}, '{what}', st, t)")
+
+        for k, u in enumerate(order):
+            env[f"U{k}"] = u
+            env[f"C{k}"] = c_void_p(u.component)
+            if u.f_do_step is u.fmpy_do_step:
+                env[f"DS{k}"] = u.raw_do_step
+                raw_step = True
+            else:   # wrapped by a subclass: called as fmpy's function object was
+                env[f"DS{k}"] = u.f_do_step
+                env[f"COMP{k}"] = u.component
+            if hooked:
+                continue
+            env.update({f"SR{k}": u.raw_set_real, f"GR{k}": u.raw_get_real,
+                        f"SB{k}": u.raw_set_bool, f"GB{k}": u.raw_get_bool,
+                        f"IDX{k}": u.in_src, f"IBUF{k}": u.in_buf, f"IVR{k}": u.in_vr,
+                        f"IC{k}": u._in_c, f"NI{k}": c_size_t(u.n_in),
+                        f"OVR{k}": u.out_vr, f"OPTR{k}": u.out_ptr, f"NO{k}": c_size_t(u.n_out),
+                        f"BOVR{k}": u.bout_vr, f"BOPTR{k}": u.bout_ptr,
+                        f"NBO{k}": c_size_t(u.nb_out), f"BIVR{k}": u.bin_vr, f"BIC{k}": u._bin_c,
+                        f"NBI{k}": c_size_t(u.nb_in)})
+
+        def gather(k, u):
+            if hooked:
+                body.append(f"GATHER(U{k})")
+            elif u.n_in:
+                body.append(f"TAKE(IDX{k}, out=IBUF{k})")
+
+        def set_inputs(k, u):
+            if hooked:
+                body.append(f"SET_INPUTS(U{k}, t)")
+                return
+            if u.n_in:
+                call(k, "SR", f"C{k}, IVR{k}, NI{k}, IC{k}", "fmi2SetReal")
+            if u.nb_in:
+                # the Boolean inputs' buffer holds the values last set: set only on a change
+                # (as _set_inputs does, whose record bin_last is kept up to date)
+                src = [int(i) for i in u.bin_src]
+                body.append("if " + " or ".join(f"BV[{i}] != BIC{k}[{j}]" for j, i in enumerate(src))
+                            + ":")
+                for j, i in enumerate(src):
+                    body.append(f"    BIC{k}[{j}] = BV[{i}]")
+                call(k, "SB", f"C{k}, BIVR{k}, NBI{k}, BIC{k}", "fmi2SetBoolean", ind="    ")
+                body.append(f"    U{k}.bin_last = bytes(BIC{k})")
+
+        def do_step(k, u):
+            if u.f_do_step is u.fmpy_do_step:
+                call(k, "DS", f"C{k}, TC, HD, 1", "fmi2DoStep")
+            else:
+                call(k, "DS", f"COMP{k}, t, H, 1", "fmi2DoStep")
+
+        def get_outputs(k, u):
+            if hooked:
+                body.append(f"GET_OUTPUTS(U{k}, t)")
+                return
+            if u.n_out:
+                call(k, "GR", f"C{k}, OVR{k}, NO{k}, OPTR{k}", "fmi2GetReal")
+            if u.nb_out:
+                call(k, "GB", f"C{k}, BOVR{k}, NBO{k}, BOPTR{k}", "fmi2GetBoolean")
+
+        units = list(enumerate(order))
+        if self.ordering == "jacobi":
+            for part in (gather, set_inputs, do_step, get_outputs):
+                for k, u in units:
+                    body.append(f"# {u.name}: {part.__name__}")
+                    part(k, u)
+        else:
+            for k, u in units:
+                body.append(f"# {u.name}")
+                for part in (gather, set_inputs, do_step, get_outputs):
+                    part(k, u)
+        # the driven inputs' values at t_{n+1}: recorded, applied over the next step (a
+        # column that stays at its first value, written before the loop, is not rewritten)
+        for j, slot in enumerate(self._sig_slots):
+            col = sig_values[:, j]
+            if not np.all(col == col[0]):
+                env[f"SIG{j}"] = col.tolist()
+                body.append(f"VC[{int(slot)}] = SIG{j}[n + 1]")
+        record = []
+        if self._rec_real:
+            record.append("REC[row] = VALS")
+        if self._rec_bool:
+            record.append("BREC[row] = BVALS")
+        record.append("row += 1")
+        if every == 1:
+            body += record
+        else:
+            body.append("if (n + 1) % EVERY == 0:")
+            body += ["    " + line for line in record]
+        if stop is not None:
+            env["STOP"], env["LEVEL"] = stop
+            body.append("if VC[STOP] >= LEVEL:")
+            if every != 1:
+                body.append("    if (n + 1) % EVERY:")
+                body += ["        " + line for line in record]
+            body.append("    return n + 1, row, True")
+        head = ["def steps(n0, n1, REC, BREC):",
+                f'    """{self.system.name}, {self.ordering}: {", ".join(u.name for u in order)}"""',
+                "    row = 0",
+                "    for n in range(n0, n1):",
+                "        t = T0 + n * H"]
+        if raw_step:
+            head.append("        TC = C_DOUBLE(t)")
+        source = "\n".join(head + ["        " + line for line in body]
+                           + ["    return n1, row, False", ""])
+        return source, env
 
     # -- run ---------------------------------------------------------------------------
 
@@ -552,62 +746,42 @@ class Master:
                     raise CoSimulationError(f"{name}: fmi2ExitInitializationMode: {u.log.last()}") from e
             self._propagate(units, t0)
 
-            n_rec = n_steps // every + 1
+            # one extra row: a stop_when on the last step that is not a multiple of ``every``
+            n_rec = n_steps // every + 2
             rec = np.empty((n_rec, len(self._rec_real)))
             brec = np.empty((n_rec, len(self._rec_bool)), dtype=np.int8)
             rslots = np.array([sl for _, sl in self._rec_real], dtype=np.intp)
             bslots = np.array([sl for _, sl in self._rec_bool], dtype=np.intp)
             rec[0] = self.vals[rslots]
             brec[0] = self.bvals[bslots]
-            stop_slot = None
+            stop = None
             if stop_when is not None:
                 stop_name, stop_level = stop_when
                 if stop_name not in self.slot:
                     raise ValueError(f"stop_when {stop_name}: not an output the master reads")
-                stop_slot = self.slot[stop_name]
+                stop = (self.slot[stop_name], stop_level)
 
-            bar = _progress_bar(n_steps, progress, f"{s.name} {self.ordering}")
             order = [units[n] for n in self.order]
-            vals, sig_slots, has_sig = self.vals, self._sig_slots, bool(self._sig_names)
-            gather, set_inputs, get_outputs = self._gather, self._set_inputs, self._get_outputs
-            jacobi = self.ordering == "jacobi"
+            source, env = self._loop_source(order, sig_values, every, stop)
+            steps = _compile_loop(source, env)
+            self._loop_src = source   # for inspection
+            # the loop records whole rows of vals / bvals into these; the recorded columns are
+            # picked out once per chunk of _CHUNK steps (the progress bar moves then too)
+            chunk_rec = np.empty((_CHUNK + 1, len(self.vals)))
+            chunk_brec = np.empty((_CHUNK + 1, len(self.bvals)), dtype=np.int8)
+            bar = _progress_bar(n_steps, progress, f"{s.name} {self.ordering}")
             k_rec = 1
             n_done = n_steps
-            for n in range(n_steps):
-                t = t0 + n * h
-                if jacobi:
-                    for u in order:
-                        gather(u)
-                    for u in order:
-                        set_inputs(u, t)
-                    for u in order:
-                        st = u.f_do_step(u.component, t, h, 1)
-                        if st > 1:
-                            u.check(st, "fmi2DoStep", t)
-                    for u in order:
-                        get_outputs(u, t)
-                else:
-                    for u in order:
-                        gather(u)
-                        set_inputs(u, t)
-                        st = u.f_do_step(u.component, t, h, 1)
-                        if st > 1:
-                            u.check(st, "fmi2DoStep", t)
-                        get_outputs(u, t)
-                if has_sig:  # the driven inputs' values at t_{n+1}: recorded, applied next step
-                    vals[sig_slots] = sig_values[n + 1]
-                if (n + 1) % every == 0:
-                    rec[k_rec] = vals[rslots]
-                    brec[k_rec] = self.bvals[bslots]
-                    k_rec += 1
-                if bar is not None and (n + 1) % 500 == 0:
-                    bar.update(500)
-                if stop_slot is not None and vals[stop_slot] >= stop_level:
-                    n_done = n + 1
-                    if (n + 1) % every:
-                        rec[k_rec] = vals[rslots]
-                        brec[k_rec] = self.bvals[bslots]
-                        k_rec += 1
+            for n0 in range(0, n_steps, _CHUNK):
+                n_end, rows, stopped = steps(n0, min(n0 + _CHUNK, n_steps), chunk_rec, chunk_brec)
+                if rows:
+                    rec[k_rec:k_rec + rows] = chunk_rec[:rows, rslots]
+                    brec[k_rec:k_rec + rows] = chunk_brec[:rows, bslots]
+                    k_rec += rows
+                if bar is not None:
+                    bar.update(n_end - n0)
+                if stopped:
+                    n_done = n_end
                     break
             if bar is not None:
                 bar.close()
@@ -660,6 +834,19 @@ class Master:
                 u.fmu.setBoolean([r[0] for r in bools], [r[1] for r in bools])
         except Exception as e:
             raise CoSimulationError(f"{comp}: setting parameters refused: {u.log.last()}") from e
+
+
+_CHUNK = 500   # steps per call of the generated loop (progress bar, recorded columns)
+
+
+def _compile_loop(source: str, env: dict):
+    """The ``steps`` function of :meth:`Master._loop_source`; its source goes into
+    ``linecache`` so that tracebacks show the generated lines."""
+    filename = f"<trailersim time loop {hashlib.sha1(source.encode()).hexdigest()[:12]}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    ns = dict(env)
+    exec(compile(source, filename, "exec"), ns)
+    return ns["steps"]
 
 
 _EXTRACTED: dict[tuple[str, float], str] = {}

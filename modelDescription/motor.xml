@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.DriveMotor" guid="{f45dcd8d-8b02-56d4-babc-efc089d3796d}" description="DC drive motor of the powered trailer: current-controlled two-quadrant chopper, reduction gear to the trailer's front wheel, battery energy and SOC (physics.md §3)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.DriveMotor" guid="{f5af1dec-b00d-523b-b372-ebbfa4d7c3cb}" description="DC drive motor of the powered trailer: current-controlled two-quadrant chopper, reduction gear to the trailer's front wheel, battery energy and SOC (physics.md §3)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="motor" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -72,13 +72,13 @@
     <ScalarVariable name="tau_regen_available" valueReference="4" description="Largest braking (regenerating) wheel torque available now, as a magnitude" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="i" valueReference="5" description="Armature current" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="i" valueReference="5" description="Armature current at the end of the last step" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
     <ScalarVariable name="u_a" valueReference="6" description="Armature voltage set by the chopper" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="omega_motor" valueReference="7" description="Motor shaft speed during the last step (0 while declutched)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="omega_motor" valueReference="7" description="Motor shaft speed N·omega_wheel (0 while declutched)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <ScalarVariable name="P_elec" valueReference="8" description="Electrical power drawn from the battery u_a·i" causality="output" variability="continuous" initial="calculated">
@@ -149,10 +149,10 @@
       <Unknown index="5" dependencies="2 27"/>
       <Unknown index="6" dependencies=""/>
       <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
+      <Unknown index="8" dependencies="2 27"/>
       <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
+      <Unknown index="10" dependencies="2 27"/>
+      <Unknown index="11" dependencies="2 27"/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
     </Outputs>

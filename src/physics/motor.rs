@@ -198,14 +198,12 @@ pub struct MotorState {
     pub engaged: bool,
     /// Chopper voltage at the end of the last step, V (the `u_a` output).
     pub u_a: f64,
-    /// Motor speed during the last step, rad/s; 0 while declutched (the `omega_motor` output).
-    pub omega_m: f64,
 }
 
 impl MotorState {
-    /// No current, no energy drawn, speed latch closed, rotor at rest.
+    /// No current, no energy drawn, speed latch closed.
     pub fn initial(_p: &MotorParams) -> Self {
-        Self { i: 0.0, e_elec: 0.0, engaged: true, u_a: 0.0, omega_m: 0.0 }
+        Self { i: 0.0, e_elec: 0.0, engaged: true, u_a: 0.0 }
     }
 }
 
@@ -271,10 +269,9 @@ pub fn step(
             e_elec: e_start + armature.energy,
             engaged: op.speed_latch,
             u_a: op.chopper_voltage(p, i_end),
-            omega_m: op.omega_m,
         }
     } else {
-        MotorState { i: 0.0, e_elec: e_start, engaged: op.speed_latch, u_a: 0.0, omega_m: 0.0 }
+        MotorState { i: 0.0, e_elec: e_start, engaged: op.speed_latch, u_a: 0.0 }
     };
     finite(&[("i", next.i), ("E_elec", next.e_elec), ("u_a", next.u_a)])?;
     Ok(next)
@@ -288,30 +285,27 @@ pub fn step(
 pub fn outputs(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> MotorOutputs {
     let op = OperatingPoint::new(p, x, u);
     let (i_now, _) = op.instant_update(p, x);
-    let (tau_wheel, tau_available, tau_regen_available) = if op.clutch_closed {
+    let (tau_m, tau_wheel, tau_available, tau_regen_available) = if op.clutch_closed {
         let tau_m = motor_torque(p, i_now, op.omega_m);
-        (
-            wheel_torque(p, tau_m, op.omega_m),
-            op.motoring_torque_available(p),
-            op.regenerating_torque_available(p),
-        )
+        (tau_m, wheel_torque(p, tau_m, op.omega_m), op.motoring_torque_available(p), op.regenerating_torque_available(p))
     } else {
-        (0.0, 0.0, 0.0)
+        (0.0, 0.0, 0.0, 0.0)
     };
 
-    // Functions of the state: the end of the last step (declutched ⇒ i = 0 and ω_m = 0).
-    let tau_m_last = motor_torque(p, x.i, x.omega_m);
-    let tau_wheel_last = wheel_torque(p, tau_m_last, x.omega_m);
+    // Torques, shaft speed and mechanical powers are instantaneous at the current inputs
+    // (declutched ⇒ 0), so that P_wheel = tau_wheel·omega_wheel holds at every instant, also
+    // before the first step. Current, chopper voltage and P_elec = u_a·i are of the end of
+    // the last step: u_a is not defined at an instant where the held inputs jump.
     MotorOutputs {
         tau_wheel,
         tau_available,
         tau_regen_available,
         i: x.i,
         u_a: x.u_a,
-        omega_motor: x.omega_m,
+        omega_motor: op.omega_m,
         p_elec: x.u_a * x.i,
-        p_mech: tau_m_last * x.omega_m,
-        p_wheel: tau_wheel_last * (x.omega_m / p.n),
+        p_mech: tau_m * op.omega_m,
+        p_wheel: tau_wheel * u.omega_wheel,
         e_elec: x.e_elec,
         soc: state_of_charge(p, x.e_elec),
     }

@@ -8,8 +8,12 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::solver::{all_finite, fmax, fmin, rk4_step, sin_cos, substeps, tanh_fast, SinCosNear};
-use super::{finite, require, NonFinite, ParamError, G};
+use super::planar::{
+    axis_point, axle_lateral_forces, check_finite, check_step, grade_sin_cos, validate_start,
+    validate_tyres_and_road, Frame, RoadLoad,
+};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps};
+use super::{require, NonFinite, ParamError};
 
 /// Parameters of the car, `physics.md` §1 table. FMI names in brackets where they differ.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,7 +75,7 @@ pub struct CarParams {
 pub const H_INT_DEFAULT: f64 = 1e-3;
 
 /// Speed scale of the rolling-resistance sign smoothing `tanh(u / 0.1)`, m/s (§1).
-pub const U_RR: f64 = 0.1;
+pub const U_RR: f64 = super::planar::U_RR;
 
 impl Default for CarParams {
     /// The defaults of `physics.md` §1; pose and speed 0, flat road, no trim.
@@ -140,25 +144,9 @@ impl CarParams {
         require("rho", self.rho, self.rho >= 0.0, ">= 0")?;
         require("kp_drv", self.kp_drv, self.kp_drv >= 0.0, ">= 0")?;
         require("ki_drv", self.ki_drv, self.ki_drv >= 0.0, ">= 0")?;
-        require("u_min", self.u_min, self.u_min > 0.0, "> 0")?;
-        require(
-            "grade",
-            self.grade,
-            self.grade.abs() < std::f64::consts::FRAC_PI_2,
-            "in (-pi/2, pi/2)",
-        )?;
+        validate_tyres_and_road(self.u_min, self.grade)?;
         require("F_trac0", self.f_trac0, true, "finite")?;
-        require("x0", self.x0, true, "finite")?;
-        require("y0", self.y0, true, "finite")?;
-        require("psi0", self.psi0, true, "finite")?;
-        require("v0", self.v0, true, "finite")?;
-        require(
-            "h_int",
-            self.h_int,
-            self.h_int > 0.0 && self.h_int <= 0.01,
-            "in (0, 0.01] s",
-        )?;
-        Ok(())
+        validate_start(self.x0, self.y0, self.psi0, self.v0, self.h_int)
     }
 
     /// Wheelbase L = a1 + a2, m.
@@ -173,10 +161,13 @@ impl CarParams {
 
     /// Road load of §1 at forward speed u: Crr·m·g·cos θ·tanh(u/0.1) + ½ρ·CdA·u|u| + m·g·sin θ, N.
     pub fn road_load(&self, u: f64) -> f64 {
-        let (s, c) = sin_cos(self.grade);
-        self.crr * self.m * G * c * tanh_fast(u * (1.0 / U_RR))
-            + 0.5 * self.rho * self.cda * u * u.abs()
-            + self.m * G * s
+        RoadLoad::new(
+            self.m,
+            self.crr,
+            0.5 * self.rho * self.cda,
+            sin_cos(self.grade),
+        )
+        .total(u)
     }
 }
 
@@ -278,12 +269,7 @@ struct Held {
     v_ref: f64,
     fx: f64,
     fy: f64,
-    /// Crr·m·g·cos θ
-    f_rr0: f64,
-    /// m·g·sin θ
-    f_grade: f64,
-    /// ½ρ·CdA
-    k_aero: f64,
+    road: RoadLoad,
     inv_m: f64,
     inv_iz: f64,
     inv_u_min: f64,
@@ -291,53 +277,24 @@ struct Held {
 
 impl Held {
     fn new(p: &CarParams, i: &CarInputs) -> Self {
-        // sin_cos(0) = (0, 1) exactly: skip the libm call on the flat (the default)
-        let (s, c) = if p.grade == 0.0 {
-            (0.0, 1.0)
-        } else {
-            sin_cos(p.grade)
-        };
+        let grade = grade_sin_cos(p.grade);
         Held {
             delta: i.delta,
             v_ref: i.v_ref,
             fx: i.f_hitch_x,
             fy: i.f_hitch_y,
-            f_rr0: p.crr * p.m * G * c,
-            f_grade: p.m * G * s,
-            k_aero: 0.5 * p.rho * p.cda,
+            road: RoadLoad::new(p.m, p.crr, 0.5 * p.rho * p.cda, grade),
             inv_m: 1.0 / p.m,
             inv_iz: 1.0 / p.iz,
             inv_u_min: 1.0 / p.u_min,
         }
     }
-}
 
-/// The heading frame of one sub-step: sin/cos near its initial heading ψ0 and the hitch
-/// force rotated into the body frame at ψ0, [F0x, F0y] = R(ψ0)ᵀ[F_hitch_x, F_hitch_y].
-struct Frame {
-    trig: SinCosNear,
-    f0x: f64,
-    f0y: f64,
-}
-
-impl Frame {
+    /// The heading frame of a sub-step starting at heading ψ0.
     #[inline(always)]
-    fn new(k: &Held, psi0: f64) -> Self {
-        let trig = SinCosNear::new(psi0);
-        let (s0, c0) = trig.base();
-        Frame {
-            trig,
-            f0x: c0 * k.fx + s0 * k.fy,
-            f0y: c0 * k.fy - s0 * k.fx,
-        }
+    fn frame(&self, psi0: f64) -> Frame {
+        Frame::new(psi0, self.fx, self.fy)
     }
-}
-
-/// sign(u) as ±1 by the sign bit (branch-free). At u = ±0 the lateral fade is exactly 0, so
-/// the steering term vanishes there as with sign(0) = 0 (a parked vehicle's wheels push nothing).
-#[inline(always)]
-fn sign(u: f64) -> f64 {
-    1f64.copysign(u)
 }
 
 /// Which branch of the driver's clamp is active (§1): the command passes, or it is clipped at
@@ -422,30 +379,22 @@ fn rhs(
     branch: Option<Clip>,
 ) -> (SVector<f64, 7>, f64) {
     let (psi, u, v, r, int_err) = (s[2], s[3], s[4], s[5], s[6]);
-    let (sd, cd) = fr.trig.offset(psi);
-    let (s0, c0) = fr.trig.base();
-    let (sn, cs) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+    let hd = fr.at(psi);
     let d = drive(p, k.v_ref, u, int_err);
     let (f_trac, int_dot) = d.on(branch.unwrap_or_else(|| d.clip()));
-    let f_rr = k.f_rr0 * tanh_fast(u * (1.0 / U_RR));
-    let f_aero = k.k_aero * u * u.abs();
-    // [Fhx, Fhy] = R(ψ)ᵀF = R(d)ᵀ·(R(ψ0)ᵀF): one short rotation from the sub-step's frame
-    let fhx = fr.f0x * cd + fr.f0y * sd;
-    let fhy = fr.f0y * cd - fr.f0x * sd;
-    let ua = u.abs();
-    let inv_ur = 1.0 / fmax(ua, p.u_min);
-    let fade = fmin(ua * k.inv_u_min, 1.0);
-    let alpha_f = (v + p.a1 * r) * inv_ur - k.delta * sign(u);
-    let alpha_r = (v - p.a2 * r) * inv_ur;
-    let fyf = -p.c_af * alpha_f * fade;
-    let fyr = -p.c_ar * alpha_r * fade;
+    let f_rr = k.road.rolling(u);
+    let f_aero = k.road.aero(u);
+    let (fhx, fhy) = fr.hitch_force(&hd);
+    let (fyf, fyr) = axle_lateral_forces!(
+        (u, v, r), delta: k.delta,
+        front: (p.a1, p.c_af), rear: (p.a2, p.c_ar), u_min: (p.u_min, k.inv_u_min),
+    );
     // (F_trac − F_rr − F_aero − F_grade + Fhx)/m + v·r, grouped so that the heading-dependent
     // term comes last (shortest dependency chain)
-    let u_dot = fhx * k.inv_m + ((f_trac - f_rr - f_aero - k.f_grade) * k.inv_m + v * r);
+    let u_dot = fhx * k.inv_m + ((f_trac - f_rr - f_aero - k.road.f_grade) * k.inv_m + v * r);
     let v_dot = (fyf + fyr + fhy) * k.inv_m - u * r;
     let r_dot = (p.a1 * fyf - p.a2 * fyr - p.c_h * fhy) * k.inv_iz;
-    let x_dot = u * cs - v * sn;
-    let y_dot = u * sn + v * cs;
+    let (x_dot, y_dot) = hd.ground_velocity(u, v);
     (
         SVector::<f64, 7>::from([x_dot, y_dot, r, u_dot, v_dot, r_dot, int_dot]),
         f_trac,
@@ -496,7 +445,7 @@ fn substep(
     c0: Clip,
     hs: f64,
 ) -> (SVector<f64, 7>, Clip) {
-    let fr = Frame::new(k, s0[2]);
+    let fr = k.frame(s0[2]);
     let held = |s: &SVector<f64, 7>, h: f64, c: Clip| rk4_held(p, k, &fr, s, h, c);
     let s1 = held(s0, hs, c0);
     let c1 = clip_at(p, k, &s1);
@@ -548,17 +497,11 @@ fn substep(
 /// [`substep`]). Never touches `x`. Errors: a non-finite input or `h` (named), or a non-finite
 /// resulting state (the first offending state named: x, y, psi, vx, vy, r, int_err).
 pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarState, NonFinite> {
-    if !(h.is_finite() && h >= 0.0) {
-        return Err(NonFinite { what: "h" });
-    }
-    if !all_finite(&[u.delta, u.v_ref, u.f_hitch_x, u.f_hitch_y]) {
-        finite(&[
-            ("delta", u.delta),
-            ("v_ref", u.v_ref),
-            ("F_hitch_x", u.f_hitch_x),
-            ("F_hitch_y", u.f_hitch_y),
-        ])?;
-    }
+    check_step(h)?;
+    check_finite(
+        &["delta", "v_ref", "F_hitch_x", "F_hitch_y"],
+        &[u.delta, u.v_ref, u.f_hitch_x, u.f_hitch_y],
+    )?;
     let k = Held::new(p, u);
     let n = substeps(h, p.h_int);
     let mut s = x.to_vector();
@@ -569,17 +512,7 @@ pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarSta
             (s, c) = substep(p, &k, &s, c, hs);
         }
     }
-    if !all_finite(s.as_slice()) {
-        finite(&[
-            ("x", s[0]),
-            ("y", s[1]),
-            ("psi", s[2]),
-            ("vx", s[3]),
-            ("vy", s[4]),
-            ("r", s[5]),
-            ("int_err", s[6]),
-        ])?;
-    }
+    check_finite(&["x", "y", "psi", "vx", "vy", "r", "int_err"], s.as_ref())?;
     Ok(CarState::from_vector(&s))
 }
 
@@ -592,8 +525,8 @@ pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarSta
 /// (declaring it is harmless); `F_trac` depends on `v_ref`. All else is a function of state.
 pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
     let k = Held::new(p, u);
-    let (d, f_trac) = rhs(p, &k, &Frame::new(&k, x.psi), &x.to_vector(), None);
-    let (sn, cs) = sin_cos(x.psi);
+    let (d, f_trac) = rhs(p, &k, &k.frame(x.psi), &x.to_vector(), None);
+    let ball = axis_point((x.x, x.y), (d[0], d[1]), x.psi, x.r, -p.c_h);
     CarOutputs {
         x: x.x,
         y: x.y,
@@ -601,10 +534,10 @@ pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
         vx: x.u,
         vy: x.v,
         r: x.r,
-        hitch_x: x.x - p.c_h * cs,
-        hitch_y: x.y - p.c_h * sn,
-        hitch_vx: d[0] + p.c_h * x.r * sn,
-        hitch_vy: d[1] - p.c_h * x.r * cs,
+        hitch_x: ball.x,
+        hitch_y: ball.y,
+        hitch_vx: ball.vx,
+        hitch_vy: ball.vy,
         speed: x.u.hypot(x.v),
         f_trac,
         ax: d[3],
@@ -614,14 +547,11 @@ pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::planar::testing::{self, distance};
+    use crate::physics::G;
 
     fn run(p: &CarParams, s0: CarState, i: &CarInputs, h: f64, t_end: f64) -> CarState {
-        let n = (t_end / h).round() as usize;
-        let mut s = s0;
-        for _ in 0..n {
-            s = step(p, &s, i, h).unwrap();
-        }
-        s
+        testing::run(s0, h, t_end, |s, h| step(p, s, i, h).unwrap())
     }
 
     #[test]
@@ -756,8 +686,8 @@ mod tests {
         let s = run(&p, s0, &i, 1e-3, 5.0);
         let o0 = outputs(&p, &s0, &i);
         let o = outputs(&p, &s, &i);
-        let d_cg = (s.x - s0.x).hypot(s.y - s0.y);
-        let d_ball = (o.hitch_x - o0.hitch_x).hypot(o.hitch_y - o0.hitch_y);
+        let d_cg = distance((s.x, s.y), (s0.x, s0.y));
+        let d_ball = distance((o.hitch_x, o.hitch_y), (o0.hitch_x, o0.hitch_y));
         assert!(
             d_cg < 1e-3 && d_ball < 1e-3,
             "moved {d_cg} m (ball {d_ball} m)"
@@ -877,74 +807,32 @@ mod tests {
     #[test]
     fn anti_windup_freezes_integral_only_while_clipped() {
         let p = CarParams::default();
+        let at_v_ref = |v_ref: f64| CarInputs {
+            v_ref,
+            ..CarInputs::default()
+        };
         let s = CarState {
             u: 10.0,
             ..CarState::initial(&p)
         };
         // small error: not clipped, integral grows at the error rate
-        let s1 = step(
-            &p,
-            &s,
-            &CarInputs {
-                v_ref: 10.1,
-                ..CarInputs::default()
-            },
-            0.01,
-        )
-        .unwrap();
+        let s1 = step(&p, &s, &at_v_ref(10.1), 0.01).unwrap();
         assert!((s1.int_err - 0.001).abs() < 1e-5, "{}", s1.int_err);
         // big error: clipped at F_trac_max, integral frozen exactly
-        let s2 = step(
-            &p,
-            &s,
-            &CarInputs {
-                v_ref: 30.0,
-                ..CarInputs::default()
-            },
-            0.01,
-        )
-        .unwrap();
+        let s2 = step(&p, &s, &at_v_ref(30.0), 0.01).unwrap();
         assert_eq!(s2.int_err, 0.0);
-        let o = outputs(
-            &p,
-            &s,
-            &CarInputs {
-                v_ref: 30.0,
-                ..CarInputs::default()
-            },
-        );
+        let o = outputs(&p, &s, &at_v_ref(30.0));
         assert_eq!(o.f_trac, p.f_trac_max);
-        let o = outputs(
-            &p,
-            &CarState { u: 30.0, ..s },
-            &CarInputs {
-                v_ref: 40.0,
-                ..CarInputs::default()
-            },
-        );
+        let o = outputs(&p, &CarState { u: 30.0, ..s }, &at_v_ref(40.0));
         assert_eq!(o.f_trac, p.p_max / 30.0);
-        let o = outputs(
-            &p,
-            &s,
-            &CarInputs {
-                v_ref: 0.0,
-                ..CarInputs::default()
-            },
-        );
+        let o = outputs(&p, &s, &at_v_ref(0.0));
         assert_eq!(o.f_trac, -p.f_brake_max);
         // trim: at v_ref = u with zero integral the command is F_trac0
         let pt = CarParams {
             f_trac0: 250.0,
             ..p
         };
-        let o = outputs(
-            &pt,
-            &s,
-            &CarInputs {
-                v_ref: 10.0,
-                ..CarInputs::default()
-            },
-        );
+        let o = outputs(&pt, &s, &at_v_ref(10.0));
         assert_eq!(o.f_trac, 250.0);
     }
 
@@ -982,17 +870,10 @@ mod tests {
             f_hitch_x: -400.0,
             f_hitch_y: 100.0,
         };
-        let a = run(&p, CarState::initial(&p), &i, 1e-4, 5.0);
-        let b = run(&p, CarState::initial(&p), &i, 1e-3, 5.0);
-        let c = run(&p, CarState::initial(&p), &i, 1e-2, 5.0);
-        let d_ab = (a.x - b.x).hypot(a.y - b.y);
-        let d_bc = (b.x - c.x).hypot(b.y - c.y);
-        eprintln!("car h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m");
-        assert!(d_ab < 1e-7, "{d_ab}");
-        assert!(d_bc < 1e-9, "{d_bc}"); // both use 1 ms sub-steps: identical up to rounding
-        assert!(
-            (a.psi - b.psi).abs() < 1e-9 && (a.u - b.u).abs() < 1e-8 && (a.r - b.r).abs() < 1e-8
-        );
+        testing::assert_converges_in_the_communication_step("car", |h| {
+            let s = run(&p, CarState::initial(&p), &i, h, 5.0);
+            [s.x, s.y, s.psi, s.u, s.r]
+        });
     }
 
     /// The accuracy argument for h_int = 1 ms: against a 0.1 ms reference, with inputs that
@@ -1011,9 +892,7 @@ mod tests {
                 ..fine
             };
             let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
-            let mut worst: f64 = 0.0;
-            for k in 0..10_000 {
-                let t = k as f64 * 1e-3;
+            let worst = testing::worst_gap(10_000, |t| {
                 let i = CarInputs {
                     delta: 0.05 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
                     v_ref: speed + 1.0,
@@ -1022,8 +901,8 @@ mod tests {
                 };
                 a = step(&fine, &a, &i, 1e-3).unwrap();
                 b = step(&dflt, &b, &i, 1e-3).unwrap();
-                worst = worst.max((a.x - b.x).hypot(a.y - b.y));
-            }
+                [(a.x, a.y), (b.x, b.y)]
+            });
             eprintln!(
                 "car h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m"
             );
@@ -1046,9 +925,8 @@ mod tests {
             ..fine
         };
         let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
-        let (mut worst, mut switches, mut last): (f64, usize, Option<Clip>) = (0.0, 0, None);
-        for k in 0..40_000 {
-            let t = k as f64 * 1e-3;
+        let (mut switches, mut last): (usize, Option<Clip>) = (0, None);
+        let worst = testing::worst_gap(40_000, |t| {
             let v_ref = if t < 25.0 { (2.68 * t).min(27.0) } else { 0.0 };
             let i = CarInputs {
                 delta: 0.01,
@@ -1058,13 +936,13 @@ mod tests {
             };
             a = step(&fine, &a, &i, 1e-3).unwrap();
             b = step(&dflt, &b, &i, 1e-3).unwrap();
-            worst = worst.max((a.x - b.x).hypot(a.y - b.y));
             let c = drive(&dflt, v_ref, b.u, b.int_err).clip();
             if last.is_some_and(|l| l != c) {
                 switches += 1;
             }
             last = Some(c);
-        }
+            [(a.x, a.y), (b.x, b.y)]
+        });
         eprintln!("car 0-60 ramp + brake, h_int 1 ms vs 0.1 ms: worst position difference {worst:.3e} m, {switches} clamp switches");
         assert!(switches >= 2, "the run must exercise the clamp: {switches}");
         assert!(worst < 1e-6, "{worst} m");
@@ -1094,11 +972,7 @@ mod tests {
             (CarParams { h_int: 0.1, ..d }, "h_int"),
             (CarParams { v0: f64::NAN, ..d }, "v0"),
         ];
-        for (p, name) in cases {
-            let e = p.validate().unwrap_err();
-            assert_eq!(e.name, name, "{e}");
-            assert!(e.to_string().contains(name));
-        }
+        testing::assert_names_the_parameter(cases, CarParams::validate);
     }
 
     #[test]
@@ -1150,27 +1024,9 @@ mod tests {
             f_hitch_y: 10.0,
         };
         let mut s = CarState::initial(&p);
-        let n: usize = std::env::var("BENCH_N")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(2_000_000);
-        // thread CPU time, so that a loaded machine (time slicing) does not inflate the figure
-        let cpu = || {
-            let mut ts = libc::timespec {
-                tv_sec: 0,
-                tv_nsec: 0,
-            };
-            // SAFETY: valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID is always available on Linux
-            unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-            ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-        };
-        let t0 = cpu();
-        let w0 = std::time::Instant::now();
-        for _ in 0..n {
+        let (ns, wall) = testing::bench_ns(|| {
             s = step(&p, std::hint::black_box(&s), std::hint::black_box(&i), 1e-3).unwrap();
-        }
-        let ns = (cpu() - t0) * 1e9 / n as f64;
-        let wall = w0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        });
         eprintln!(
             "car step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
             s.x

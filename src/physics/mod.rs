@@ -59,5 +59,6 @@ pub const G: f64 = 9.81;
 pub mod car;
 pub mod hitch;
 pub mod motor;
+pub mod planar;
 pub mod solver;
 pub mod trailer;

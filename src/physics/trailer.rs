@@ -9,8 +9,12 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::solver::{all_finite, fmax, fmin, rk4_step, sin_cos, substeps, tanh_fast, SinCosNear};
-use super::{finite, require, NonFinite, ParamError, G};
+use super::planar::{
+    axis_point, axle_lateral_forces, check_finite, check_step, grade_sin_cos, validate_start,
+    validate_tyres_and_road, Frame, RoadLoad,
+};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps};
+use super::{require, NonFinite, ParamError, G};
 
 /// Parameters of the trailer, `physics.md` §2 table. FMI names in brackets where they differ.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -72,7 +76,7 @@ pub struct TrailerParams {
 pub const H_INT_DEFAULT: f64 = 1e-3;
 
 /// Speed scale of the rolling-resistance sign smoothing `tanh(u / 0.1)`, m/s.
-pub const U_RR: f64 = 0.1;
+pub const U_RR: f64 = super::planar::U_RR;
 
 impl Default for TrailerParams {
     /// The defaults of `physics.md` §2 (loaded trailer); pose and speed 0, flat road.
@@ -140,24 +144,8 @@ impl TrailerParams {
         require("A", self.area, self.area >= 0.0, ">= 0")?;
         require("rho", self.rho, self.rho >= 0.0, ">= 0")?;
         require("J_drive", self.j_drive, self.j_drive >= 0.0, ">= 0")?;
-        require("u_min", self.u_min, self.u_min > 0.0, "> 0")?;
-        require(
-            "grade",
-            self.grade,
-            self.grade.abs() < std::f64::consts::FRAC_PI_2,
-            "in (-pi/2, pi/2)",
-        )?;
-        require("x0", self.x0, true, "finite")?;
-        require("y0", self.y0, true, "finite")?;
-        require("psi0", self.psi0, true, "finite")?;
-        require("v0", self.v0, true, "finite")?;
-        require(
-            "h_int",
-            self.h_int,
-            self.h_int > 0.0 && self.h_int <= 0.01,
-            "in (0, 0.01] s",
-        )?;
-        Ok(())
+        validate_tyres_and_road(self.u_min, self.grade)?;
+        validate_start(self.x0, self.y0, self.psi0, self.v0, self.h_int)
     }
 
     /// Longitudinal mass m_x = m + J_drive / r_w² (§2: the rotating drive adds to it), kg.
@@ -169,10 +157,12 @@ impl TrailerParams {
 /// Road load of §2 at forward speed u, N: Crr·m·g·cos θ·tanh(u/0.1) + ½ρ·Cd·A·u|u| + m·g·sin θ
 /// (positive opposes forward motion). At 55 mph, flat, this is the paper's Table 2 RL.
 pub fn road_load(p: &TrailerParams, u: f64) -> f64 {
-    let (s, c) = sin_cos(p.grade);
-    p.crr * p.m * G * c * tanh_fast(u * (1.0 / U_RR))
-        + 0.5 * p.rho * p.cd * p.area * u * u.abs()
-        + p.m * G * s
+    RoadLoad::new(p.m, p.crr, aero_factor(p), sin_cos(p.grade)).total(u)
+}
+
+/// ½ρ·Cd·A, N/(m/s)².
+fn aero_factor(p: &TrailerParams) -> f64 {
+    0.5 * p.rho * p.cd * p.area
 }
 
 /// Inputs of the trailer (§5: `tau_wheel`, `F_hitch_x`, `F_hitch_y`, `delta_t`), held over a step.
@@ -264,14 +254,9 @@ struct Held {
     delta: f64,
     sd: f64,
     cd: f64,
-    /// Crr·m·g·cos θ
-    f_rr0: f64,
+    road: RoadLoad,
     /// m·g·cos θ·b
     w_static: f64,
-    /// m·g·sin θ
-    f_grade: f64,
-    /// ½ρ·Cd·A
-    k_aero: f64,
     /// 1 / m_x
     inv_mx: f64,
     /// m·g, the upper clamp of W_f
@@ -287,12 +272,7 @@ struct Held {
 
 impl Held {
     fn new(p: &TrailerParams, i: &TrailerInputs) -> Self {
-        // sin_cos(0) = (0, 1) exactly: skip the libm call on the flat (the default)
-        let (s, c) = if p.grade == 0.0 {
-            (0.0, 1.0)
-        } else {
-            sin_cos(p.grade)
-        };
+        let (s, c) = grade_sin_cos(p.grade);
         let (sd, cd) = sin_cos(i.delta_t);
         Held {
             f_req: i.tau_wheel / p.r_w,
@@ -301,10 +281,8 @@ impl Held {
             delta: i.delta_t,
             sd,
             cd,
-            f_rr0: p.crr * p.m * G * c,
+            road: RoadLoad::new(p.m, p.crr, aero_factor(p), (s, c)),
             w_static: p.m * G * c * p.b,
-            f_grade: p.m * G * s,
-            k_aero: 0.5 * p.rho * p.cd * p.area,
             inv_mx: 1.0 / p.m_x(),
             mg: p.m * G,
             inv_ab: 1.0 / (p.a + p.b),
@@ -315,34 +293,12 @@ impl Held {
             inv_u_min: 1.0 / p.u_min,
         }
     }
-}
 
-/// The heading frame of one sub-step: sin/cos near its initial heading ψ0 and the hitch
-/// force rotated into the body frame at ψ0, [F0x, F0y] = R(ψ0)ᵀ[F_hitch_x, F_hitch_y].
-struct Frame {
-    trig: SinCosNear,
-    f0x: f64,
-    f0y: f64,
-}
-
-impl Frame {
+    /// The heading frame of a sub-step starting at heading ψ0.
     #[inline(always)]
-    fn new(k: &Held, psi0: f64) -> Self {
-        let trig = SinCosNear::new(psi0);
-        let (s0, c0) = trig.base();
-        Frame {
-            trig,
-            f0x: c0 * k.fx + s0 * k.fy,
-            f0y: c0 * k.fy - s0 * k.fx,
-        }
+    fn frame(&self, psi0: f64) -> Frame {
+        Frame::new(psi0, self.fx, self.fy)
     }
-}
-
-/// sign(u) as ±1 by the sign bit (branch-free). At u = ±0 the lateral fade is exactly 0, so
-/// the steering term vanishes there as with sign(0) = 0 (a parked vehicle's wheels push nothing).
-#[inline(always)]
-fn sign(u: f64) -> f64 {
-    1f64.copysign(u)
 }
 
 #[inline]
@@ -405,31 +361,23 @@ struct Eval {
 #[inline(always)]
 fn rhs(p: &TrailerParams, k: &Held, fr: &Frame, s: &SVector<f64, 6>) -> Eval {
     let (psi, u, v, r) = (s[2], s[3], s[4], s[5]);
-    let (sd, cd) = fr.trig.offset(psi);
-    let (s0, c0) = fr.trig.base();
-    let (sn, cs) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
-    let f_rr = k.f_rr0 * tanh_fast(u * (1.0 / U_RR));
-    let f_aero = k.k_aero * u * u.abs();
+    let hd = fr.at(psi);
+    let f_rr = k.road.rolling(u);
+    let f_aero = k.road.aero(u);
     let (f_d, w_f) = drive_force(p, k, f_rr);
-    // [Fhx, Fhy] = R(ψ)ᵀF = R(d)ᵀ·(R(ψ0)ᵀF): one short rotation from the sub-step's frame
-    let fhx = fr.f0x * cd + fr.f0y * sd;
-    let fhy = fr.f0y * cd - fr.f0x * sd;
-    let ua = u.abs();
-    let inv_ur = 1.0 / fmax(ua, p.u_min);
-    let fade = fmin(ua * k.inv_u_min, 1.0);
-    let alpha_f = (v + p.a * r) * inv_ur - k.delta * sign(u);
-    let alpha_r = (v - p.b * r) * inv_ur;
-    let fyf = -p.c_f * alpha_f * fade;
-    let fyr = -p.c_r * alpha_r * fade;
+    let (fhx, fhy) = fr.hitch_force(&hd);
+    let (fyf, fyr) = axle_lateral_forces!(
+        (u, v, r), delta: k.delta,
+        front: (p.a, p.c_f), rear: (p.b, p.c_r), u_min: (p.u_min, k.inv_u_min),
+    );
     let lat_f = f_d * k.sd + fyf * k.cd;
     // (m·v·r + F_d cos δ_t − F_yf sin δ_t − F_rr − F_aero − F_grade + Fhx)/m_x, the
     // heading-dependent term last (shortest dependency chain)
     let u_dot = fhx * k.inv_mx
-        + (p.m * v * r + f_d * k.cd - fyf * k.sd - f_rr - f_aero - k.f_grade) * k.inv_mx;
+        + (p.m * v * r + f_d * k.cd - fyf * k.sd - f_rr - f_aero - k.road.f_grade) * k.inv_mx;
     let v_dot = -u * r + (lat_f + fyr + fhy) * k.inv_m;
     let r_dot = (p.a * lat_f - p.b * fyr + (p.a + p.f) * fhy) * k.inv_iz;
-    let x_dot = u * cs - v * sn;
-    let y_dot = u * sn + v * cs;
+    let (x_dot, y_dot) = hd.ground_velocity(u, v);
     Eval {
         ds: SVector::<f64, 6>::from([x_dot, y_dot, r, u_dot, v_dot, r_dot]),
         f_d,
@@ -447,37 +395,22 @@ pub fn step(
     u: &TrailerInputs,
     h: f64,
 ) -> Result<TrailerState, NonFinite> {
-    if !(h.is_finite() && h >= 0.0) {
-        return Err(NonFinite { what: "h" });
-    }
-    if !all_finite(&[u.tau_wheel, u.f_hitch_x, u.f_hitch_y, u.delta_t]) {
-        finite(&[
-            ("tau_wheel", u.tau_wheel),
-            ("F_hitch_x", u.f_hitch_x),
-            ("F_hitch_y", u.f_hitch_y),
-            ("delta_t", u.delta_t),
-        ])?;
-    }
+    check_step(h)?;
+    check_finite(
+        &["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"],
+        &[u.tau_wheel, u.f_hitch_x, u.f_hitch_y, u.delta_t],
+    )?;
     let k = Held::new(p, u);
     let n = substeps(h, p.h_int);
     let mut s = x.to_vector();
     if n > 0 {
         let hs = h / n as f64;
         for _ in 0..n {
-            let fr = Frame::new(&k, s[2]);
+            let fr = k.frame(s[2]);
             s = rk4_step(&s, hs, &|z: &SVector<f64, 6>| rhs(p, &k, &fr, z).ds);
         }
     }
-    if !all_finite(s.as_slice()) {
-        finite(&[
-            ("x", s[0]),
-            ("y", s[1]),
-            ("psi", s[2]),
-            ("vx", s[3]),
-            ("vy", s[4]),
-            ("r", s[5]),
-        ])?;
-    }
+    check_finite(&["x", "y", "psi", "vx", "vy", "r"], s.as_ref())?;
     Ok(TrailerState::from_vector(&s))
 }
 
@@ -489,9 +422,8 @@ pub fn step(
 /// `ax` on `tau_wheel`, `F_hitch_*`, `delta_t`; the rest is a function of state.
 pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> TrailerOutputs {
     let k = Held::new(p, u);
-    let e = rhs(p, &k, &Frame::new(&k, x.psi), &x.to_vector());
-    let (sn, cs) = sin_cos(x.psi);
-    let l_t = p.a + p.f;
+    let e = rhs(p, &k, &k.frame(x.psi), &x.to_vector());
+    let tongue = axis_point((x.x, x.y), (e.ds[0], e.ds[1]), x.psi, x.r, p.a + p.f);
     TrailerOutputs {
         x: x.x,
         y: x.y,
@@ -499,10 +431,10 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
         vx: x.u,
         vy: x.v,
         r: x.r,
-        tongue_x: x.x + l_t * cs,
-        tongue_y: x.y + l_t * sn,
-        tongue_vx: e.ds[0] - l_t * x.r * sn,
-        tongue_vy: e.ds[1] + l_t * x.r * cs,
+        tongue_x: tongue.x,
+        tongue_y: tongue.y,
+        tongue_vx: tongue.vx,
+        tongue_vy: tongue.vy,
         omega_wheel: (x.u * k.cd + (x.v + p.a * x.r) * k.sd) / p.r_w,
         f_drive: e.f_d,
         w_front: e.w_f,
@@ -514,6 +446,7 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::planar::testing;
 
     fn run(
         p: &TrailerParams,
@@ -522,12 +455,7 @@ mod tests {
         h: f64,
         t_end: f64,
     ) -> TrailerState {
-        let n = (t_end / h).round() as usize;
-        let mut s = s0;
-        for _ in 0..n {
-            s = step(p, &s, i, h).unwrap();
-        }
-        s
+        testing::run(s0, h, t_end, |s, h| step(p, s, i, h).unwrap())
     }
 
     #[test]
@@ -606,15 +534,15 @@ mod tests {
         let f_rr = road_load(&p, 10.0) - 0.5 * p.rho * p.cd * p.area * 100.0;
         let pitch = |f_d: f64| (p.m * G * p.b - p.h * (f_d - f_rr)) / (p.a + p.b);
         let fmax_formula = p.mu * (p.m * G * p.b + p.h * f_rr) / (p.a + p.b + p.mu * p.h);
-        // saturated driving
-        let o = outputs(
-            &p,
-            &s,
-            &TrailerInputs {
-                tau_wheel: 5000.0,
+        let at_tau = |tau_wheel: f64| {
+            let i = TrailerInputs {
+                tau_wheel,
                 ..TrailerInputs::default()
-            },
-        );
+            };
+            outputs(&p, &s, &i)
+        };
+        // saturated driving
+        let o = at_tau(5000.0);
         eprintln!(
             "F_drive_max {:.3} N, W_front at the limit {:.3} N",
             o.f_drive_max, o.w_front
@@ -631,37 +559,16 @@ mod tests {
         assert!((o.f_drive_max - fmax_formula).abs() < 1e-9);
         // F_drive_max does not depend on the torque
         for tau in [-3000.0, 0.0, 100.0, 5000.0] {
-            let o2 = outputs(
-                &p,
-                &s,
-                &TrailerInputs {
-                    tau_wheel: tau,
-                    ..TrailerInputs::default()
-                },
-            );
+            let o2 = at_tau(tau);
             assert_eq!(o2.f_drive_max, o.f_drive_max);
         }
         // saturated braking: F_d = −μ W_f, the braking load transfer raises W_f
-        let o = outputs(
-            &p,
-            &s,
-            &TrailerInputs {
-                tau_wheel: -5000.0,
-                ..TrailerInputs::default()
-            },
-        );
+        let o = at_tau(-5000.0);
         assert!((o.f_drive + p.mu * o.w_front).abs() < 1e-9);
         assert!((o.w_front - pitch(o.f_drive)).abs() < 1e-9);
         assert!(o.w_front > pitch(0.0));
         // unsaturated: F_d = τ/r_w, W_f from the pitch balance
-        let o = outputs(
-            &p,
-            &s,
-            &TrailerInputs {
-                tau_wheel: 500.0,
-                ..TrailerInputs::default()
-            },
-        );
+        let o = at_tau(500.0);
         assert!(
             (o.f_drive - 500.0 / p.r_w).abs() < 1e-9 && (o.w_front - pitch(o.f_drive)).abs() < 1e-9
         );
@@ -669,14 +576,7 @@ mod tests {
         let mut prev: Option<f64> = None;
         for k in -4000..=4000 {
             let tau = k as f64 * 0.5;
-            let o = outputs(
-                &p,
-                &s,
-                &TrailerInputs {
-                    tau_wheel: tau,
-                    ..TrailerInputs::default()
-                },
-            );
+            let o = at_tau(tau);
             assert!(o.f_drive.abs() <= p.mu * o.w_front + 1e-9);
             assert!((0.0..=p.m * G).contains(&o.w_front));
             if let Some(q) = prev {
@@ -688,14 +588,7 @@ mod tests {
             prev = Some(o.f_drive);
         }
         // ax uses the saturated force
-        let o = outputs(
-            &p,
-            &s,
-            &TrailerInputs {
-                tau_wheel: 5000.0,
-                ..TrailerInputs::default()
-            },
-        );
+        let o = at_tau(5000.0);
         assert!((o.ax - (o.f_drive - road_load(&p, 10.0)) / p.m_x()).abs() < 1e-12);
     }
 
@@ -782,7 +675,7 @@ mod tests {
         let e = rhs(
             &p,
             &Held::new(&p, &i),
-            &Frame::new(&Held::new(&p, &i), s.psi),
+            &Held::new(&p, &i).frame(s.psi),
             &s.to_vector(),
         );
         assert!((e.ds[4] - vd).abs() < 1e-10 && (e.ds[5] - rd).abs() < 1e-10);
@@ -860,17 +753,10 @@ mod tests {
             f_hitch_y: 150.0,
             delta_t: 0.04,
         };
-        let a = run(&p, TrailerState::initial(&p), &i, 1e-4, 5.0);
-        let b = run(&p, TrailerState::initial(&p), &i, 1e-3, 5.0);
-        let c = run(&p, TrailerState::initial(&p), &i, 1e-2, 5.0);
-        let d_ab = (a.x - b.x).hypot(a.y - b.y);
-        let d_bc = (b.x - c.x).hypot(b.y - c.y);
-        eprintln!("trailer h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m");
-        assert!(d_ab < 1e-7, "{d_ab}");
-        assert!(d_bc < 1e-9, "{d_bc}");
-        assert!(
-            (a.psi - b.psi).abs() < 1e-9 && (a.u - b.u).abs() < 1e-8 && (a.r - b.r).abs() < 1e-8
-        );
+        testing::assert_converges_in_the_communication_step("trailer", |h| {
+            let s = run(&p, TrailerState::initial(&p), &i, h, 5.0);
+            [s.x, s.y, s.psi, s.u, s.r]
+        });
     }
 
     /// The accuracy argument for h_int = 1 ms (see [`H_INT_DEFAULT`]).
@@ -887,9 +773,7 @@ mod tests {
                 ..fine
             };
             let (mut a, mut b) = (TrailerState::initial(&fine), TrailerState::initial(&dflt));
-            let mut worst: f64 = 0.0;
-            for k in 0..10_000 {
-                let t = k as f64 * 1e-3;
+            let worst = testing::worst_gap(10_000, |t| {
                 let i = TrailerInputs {
                     tau_wheel: 100.0 + 50.0 * (2.0 * t).sin(),
                     f_hitch_x: road_load(&fine, speed),
@@ -898,8 +782,8 @@ mod tests {
                 };
                 a = step(&fine, &a, &i, 1e-3).unwrap();
                 b = step(&dflt, &b, &i, 1e-3).unwrap();
-                worst = worst.max((a.x - b.x).hypot(a.y - b.y));
-            }
+                [(a.x, a.y), (b.x, b.y)]
+            });
             eprintln!("trailer h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m");
             assert!(worst < 1e-6, "{speed} m/s: {worst} m");
         }
@@ -928,10 +812,7 @@ mod tests {
                 "x0",
             ),
         ];
-        for (p, name) in cases {
-            let e = p.validate().unwrap_err();
-            assert_eq!(e.name, name, "{e}");
-        }
+        testing::assert_names_the_parameter(cases, TrailerParams::validate);
     }
 
     #[test]
@@ -976,27 +857,9 @@ mod tests {
             delta_t: 0.01,
         };
         let mut s = TrailerState::initial(&p);
-        let n: usize = std::env::var("BENCH_N")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(2_000_000);
-        // thread CPU time, so that a loaded machine (time slicing) does not inflate the figure
-        let cpu = || {
-            let mut ts = libc::timespec {
-                tv_sec: 0,
-                tv_nsec: 0,
-            };
-            // SAFETY: valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID is always available on Linux
-            unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-            ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-        };
-        let t0 = cpu();
-        let w0 = std::time::Instant::now();
-        for _ in 0..n {
+        let (ns, wall) = testing::bench_ns(|| {
             s = step(&p, std::hint::black_box(&s), std::hint::black_box(&i), 1e-3).unwrap();
-        }
-        let ns = (cpu() - t0) * 1e9 / n as f64;
-        let wall = w0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        });
         eprintln!(
             "trailer step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
             s.x

@@ -1,0 +1,351 @@
+//! Planar rigid-body vehicle pieces shared by the car (`physics.md` §1) and the trailer (§2).
+//!
+//! Both are 3-DOF bodies (u, v, r in body axes) plus a ground pose (X, Y, ψ), on two linear
+//! axles with the slip-angle regularisation and low-speed fade of §1, pulled by the hitch force
+//! given in the ground frame, against the same road load. What lives here is what the two
+//! models share to the letter; each model's own u̇, v̇, ṙ sums stay in its own file.
+//!
+//! Every floating-point expression keeps the operation order the models had when they were
+//! written out separately, so that their trajectories are bit-for-bit the same.
+
+use super::solver::{all_finite, sin_cos, tanh_fast, SinCosNear};
+use super::{finite, require, NonFinite, ParamError, G};
+
+/// Speed scale of the rolling-resistance sign smoothing `tanh(u / 0.1)`, m/s (§1, §2).
+pub const U_RR: f64 = 0.1;
+
+/// (sin θ, cos θ) of the road grade, with the flat road (the default) exactly (0, 1) without
+/// evaluating the polynomial.
+#[inline]
+pub(super) fn grade_sin_cos(grade: f64) -> (f64, f64) {
+    if grade == 0.0 {
+        (0.0, 1.0)
+    } else {
+        sin_cos(grade)
+    }
+}
+
+/// The road load of §1/§2 with its per-step constants:
+/// F_rr = Crr·m·g·cos θ·tanh(u/0.1), F_aero = ½ρ·CdA·u|u|, F_grade = m·g·sin θ (each positive
+/// opposing forward motion).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RoadLoad {
+    /// Crr·m·g·cos θ
+    pub f_rr0: f64,
+    /// m·g·sin θ
+    pub f_grade: f64,
+    /// ½ρ·CdA
+    pub k_aero: f64,
+}
+
+impl RoadLoad {
+    /// From mass `m`, rolling-resistance coefficient `crr`, `k_aero` = ½ρ·CdA and the grade's
+    /// (sin θ, cos θ).
+    #[inline]
+    pub fn new(m: f64, crr: f64, k_aero: f64, (s, c): (f64, f64)) -> Self {
+        RoadLoad {
+            f_rr0: crr * m * G * c,
+            f_grade: m * G * s,
+            k_aero,
+        }
+    }
+
+    /// Rolling resistance F_rr at forward speed u, N.
+    #[inline(always)]
+    pub fn rolling(&self, u: f64) -> f64 {
+        self.f_rr0 * tanh_fast(u * (1.0 / U_RR))
+    }
+
+    /// Aerodynamic drag F_aero at forward speed u, N.
+    #[inline(always)]
+    pub fn aero(&self, u: f64) -> f64 {
+        self.k_aero * u * u.abs()
+    }
+
+    /// F_rr + F_aero + F_grade at forward speed u, N.
+    #[inline]
+    pub fn total(&self, u: f64) -> f64 {
+        self.rolling(u) + self.aero(u) + self.f_grade
+    }
+}
+
+/// sign(u) as ±1 by the sign bit (branch-free). At u = ±0 the lateral fade is exactly 0, so
+/// the steering term vanishes there as with sign(0) = 0 (a parked vehicle's wheels push nothing).
+#[inline(always)]
+pub(super) fn sign(u: f64) -> f64 {
+    1f64.copysign(u)
+}
+
+/// (F_yf, F_yr) of the two linear axles of §1/§2, the steered front `a_f` ahead of the CG
+/// and the rear `a_r` behind it, at body velocities u, v, yaw rate r and front-wheel angle δ:
+/// u_r = max(|u|, u_min), α_f = (v + a_f·r)/u_r − sign(u)·δ, α_r = (v − a_r·r)/u_r,
+/// F_y = −C·α·min(1, |u|/u_min). The regularisation lets the vehicle start from rest, the fade
+/// keeps a parked, steered vehicle put.
+///
+/// ```ignore
+/// let (fyf, fyr) = axle_lateral_forces!(
+///     (u, v, r), delta: k.delta,
+///     front: (p.a1, p.c_af), rear: (p.a2, p.c_ar), u_min: (p.u_min, k.inv_u_min),
+/// );
+/// ```
+///
+/// A macro, not a function: the right-hand sides are latency-bound, and every
+/// `#[inline(always)]` function form tried (a struct of the axle constants, held or built in
+/// place; a trait over the parameters) let LLVM schedule the 1/u_r division later in the
+/// stage, 2.5–3.5 % slower steps. The expansion is the code each model had, so the machine
+/// code is unchanged.
+macro_rules! axle_lateral_forces {
+    (
+        ($u:expr, $v:expr, $r:expr), delta: $delta:expr,
+        front: ($a_f:expr, $c_f:expr), rear: ($a_r:expr, $c_r:expr),
+        u_min: ($u_min:expr, $inv_u_min:expr) $(,)?
+    ) => {{
+        let (u, v, r): (f64, f64, f64) = ($u, $v, $r);
+        let ua = u.abs();
+        let inv_ur = 1.0 / $crate::physics::solver::fmax(ua, $u_min);
+        let fade = $crate::physics::solver::fmin(ua * $inv_u_min, 1.0);
+        let alpha_f = (v + $a_f * r) * inv_ur - $delta * $crate::physics::planar::sign(u);
+        let alpha_r = (v - $a_r * r) * inv_ur;
+        let fyf = -$c_f * alpha_f * fade;
+        let fyr = -$c_r * alpha_r * fade;
+        (fyf, fyr)
+    }};
+}
+pub(super) use axle_lateral_forces;
+
+/// The heading frame of one sub-step: sin/cos near its initial heading ψ0 and the hitch
+/// force rotated into the body frame at ψ0, [F0x, F0y] = R(ψ0)ᵀ[F_hitch_x, F_hitch_y].
+pub(super) struct Frame {
+    trig: SinCosNear,
+    f0x: f64,
+    f0y: f64,
+}
+
+/// The heading at one stage: sin ψ, cos ψ and the offset rotation (sin d, cos d),
+/// d = ψ − ψ0, from the sub-step's frame.
+pub(super) struct Heading {
+    pub sin: f64,
+    pub cos: f64,
+    sd: f64,
+    cd: f64,
+}
+
+impl Frame {
+    /// The frame at ψ0 for the ground-frame hitch force (fx, fy).
+    #[inline(always)]
+    pub fn new(psi0: f64, fx: f64, fy: f64) -> Self {
+        let trig = SinCosNear::new(psi0);
+        let (s0, c0) = trig.base();
+        Frame {
+            trig,
+            f0x: c0 * fx + s0 * fy,
+            f0y: c0 * fy - s0 * fx,
+        }
+    }
+
+    /// The heading at ψ (near ψ0): one short rotation by d = ψ − ψ0 of (sin ψ0, cos ψ0).
+    #[inline(always)]
+    pub fn at(&self, psi: f64) -> Heading {
+        let (sd, cd) = self.trig.offset(psi);
+        let (s0, c0) = self.trig.base();
+        Heading {
+            sin: s0 * cd + c0 * sd,
+            cos: c0 * cd - s0 * sd,
+            sd,
+            cd,
+        }
+    }
+
+    /// The hitch force in body axes at heading `hd`, [Fhx, Fhy] = R(ψ)ᵀF = R(d)ᵀ·(R(ψ0)ᵀF):
+    /// one short rotation of what the frame holds. Apart from [`Frame::at`] so that each model
+    /// computes it where it did, after its own branches (computed with the heading, the
+    /// trailer's stage spilled it across its drive-force branches: +1 % instructions).
+    #[inline(always)]
+    pub fn hitch_force(&self, hd: &Heading) -> (f64, f64) {
+        (
+            self.f0x * hd.cd + self.f0y * hd.sd,
+            self.f0y * hd.cd - self.f0x * hd.sd,
+        )
+    }
+}
+
+impl Heading {
+    /// Pose kinematics of §1: (Ẋ, Ẏ) = (u cos ψ − v sin ψ, u sin ψ + v cos ψ).
+    #[inline(always)]
+    pub fn ground_velocity(&self, u: f64, v: f64) -> (f64, f64) {
+        (u * self.cos - v * self.sin, u * self.sin + v * self.cos)
+    }
+}
+
+/// A point on the body's x axis, `l` ahead of the CG (negative: behind), in the ground frame.
+pub(super) struct AxisPoint {
+    pub x: f64,
+    pub y: f64,
+    pub vx: f64,
+    pub vy: f64,
+}
+
+/// The point `l` ahead of the CG at ground position `xy`, ground velocity `xy_dot`, heading
+/// `psi` and yaw rate `r` (the car's hitch ball at l = −c_h, the trailer's tongue at l = a + f,
+/// §5): p = (X, Y) + l·(cos ψ, sin ψ), v = (Ẋ, Ẏ) + l·r·(−sin ψ, cos ψ).
+#[inline]
+pub(super) fn axis_point(
+    xy: (f64, f64),
+    xy_dot: (f64, f64),
+    psi: f64,
+    r: f64,
+    l: f64,
+) -> AxisPoint {
+    let (sn, cs) = sin_cos(psi);
+    AxisPoint {
+        x: xy.0 + l * cs,
+        y: xy.1 + l * sn,
+        vx: xy_dot.0 - l * r * sn,
+        vy: xy_dot.1 + l * r * cs,
+    }
+}
+
+/// The parameters of §1/§2 both vehicles have, checked in their tables' order: the
+/// regularisation speed `u_min > 0` and the grade |θ| < π/2.
+pub(super) fn validate_tyres_and_road(u_min: f64, grade: f64) -> Result<(), ParamError> {
+    require("u_min", u_min, u_min > 0.0, "> 0")?;
+    require(
+        "grade",
+        grade,
+        grade.abs() < std::f64::consts::FRAC_PI_2,
+        "in (-pi/2, pi/2)",
+    )
+}
+
+/// The start pose and speed (finite) and the RK4 sub-step `h_int` ∈ (0, 10 ms] of either
+/// vehicle.
+pub(super) fn validate_start(
+    x0: f64,
+    y0: f64,
+    psi0: f64,
+    v0: f64,
+    h_int: f64,
+) -> Result<(), ParamError> {
+    require("x0", x0, true, "finite")?;
+    require("y0", y0, true, "finite")?;
+    require("psi0", psi0, true, "finite")?;
+    require("v0", v0, true, "finite")?;
+    require(
+        "h_int",
+        h_int,
+        h_int > 0.0 && h_int <= 0.01,
+        "in (0, 0.01] s",
+    )
+}
+
+/// A step length must be finite and ≥ 0 (`h` is named otherwise).
+#[inline(always)]
+pub(super) fn check_step(h: f64) -> Result<(), NonFinite> {
+    if h.is_finite() && h >= 0.0 {
+        Ok(())
+    } else {
+        Err(NonFinite { what: "h" })
+    }
+}
+
+/// Every value finite, tested branch-free ([`all_finite`]); otherwise the error names the
+/// first offending one.
+#[inline(always)]
+pub(super) fn check_finite<const N: usize>(
+    names: &[&'static str; N],
+    values: &[f64; N],
+) -> Result<(), NonFinite> {
+    if all_finite(values) {
+        Ok(())
+    } else {
+        finite(&std::array::from_fn::<_, N, _>(|i| (names[i], values[i])))
+    }
+}
+
+/// Helpers of the car's and the trailer's tests.
+#[cfg(test)]
+pub(super) mod testing {
+    /// `s0` advanced by `round(t_end / h)` calls of `step(s, h)`.
+    pub fn run<S>(s0: S, h: f64, t_end: f64, mut step: impl FnMut(&S, f64) -> S) -> S {
+        let n = (t_end / h).round() as usize;
+        let mut s = s0;
+        for _ in 0..n {
+            s = step(&s, h);
+        }
+        s
+    }
+
+    /// Distance between two ground positions (x, y).
+    pub fn distance(a: (f64, f64), b: (f64, f64)) -> f64 {
+        (a.0 - b.0).hypot(a.1 - b.1)
+    }
+
+    /// Worst distance between the positions of two runs advanced side by side over `n`
+    /// communication steps of 1 ms: `step_both(t)` advances both over the step from time t and
+    /// returns their positions.
+    pub fn worst_gap(n: usize, mut step_both: impl FnMut(f64) -> [(f64, f64); 2]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for k in 0..n {
+            let [a, b] = step_both(k as f64 * 1e-3);
+            worst = worst.max(distance(a, b));
+        }
+        worst
+    }
+
+    /// `run_at(h)` is the final [X, Y, ψ, u, r] of the same run at communication step h:
+    /// 0.1 ms, 1 ms and 10 ms (h_int = 1 ms) must agree; 1 ms and 10 ms both use 1 ms
+    /// sub-steps, so they are identical up to rounding.
+    pub fn assert_converges_in_the_communication_step(
+        name: &str,
+        run_at: impl Fn(f64) -> [f64; 5],
+    ) {
+        let (a, b, c) = (run_at(1e-4), run_at(1e-3), run_at(1e-2));
+        let d_ab = distance((a[0], a[1]), (b[0], b[1]));
+        let d_bc = distance((b[0], b[1]), (c[0], c[1]));
+        eprintln!("{name} h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m");
+        assert!(d_ab < 1e-7, "{d_ab}");
+        assert!(d_bc < 1e-9, "{d_bc}");
+        assert!(
+            (a[2] - b[2]).abs() < 1e-9 && (a[3] - b[3]).abs() < 1e-8 && (a[4] - b[4]).abs() < 1e-8
+        );
+    }
+
+    /// `validate` rejects each case's parameters, naming the parameter given with it.
+    pub fn assert_names_the_parameter<P>(
+        cases: impl IntoIterator<Item = (P, &'static str)>,
+        validate: impl Fn(&P) -> Result<(), crate::physics::ParamError>,
+    ) {
+        for (p, name) in cases {
+            let e = validate(&p).unwrap_err();
+            assert_eq!(e.name, name, "{e}");
+            assert!(e.to_string().contains(name));
+        }
+    }
+
+    /// Thread CPU time, s, so that a loaded machine (time slicing) does not inflate a figure.
+    fn cpu() -> f64 {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID is always available on Linux
+        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    }
+
+    /// (CPU, wall) nanoseconds per call of `f`, over `BENCH_N` calls (default 2 000 000).
+    pub fn bench_ns(mut f: impl FnMut()) -> (f64, f64) {
+        let n: usize = std::env::var("BENCH_N")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(2_000_000);
+        let t0 = cpu();
+        let w0 = std::time::Instant::now();
+        for _ in 0..n {
+            f();
+        }
+        let ns = (cpu() - t0) * 1e9 / n as f64;
+        let wall = w0.elapsed().as_secs_f64() * 1e9 / n as f64;
+        (ns, wall)
+    }
+}

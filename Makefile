@@ -8,7 +8,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 CARGO ?= cargo
 
-.PHONY: run test pack venv bench clean
+.PHONY: run test pack venv bench fmi-sim-check clean
 
 pack: venv
 	$(CARGO) run --release --locked -p fmu-pack
@@ -29,6 +29,9 @@ test: pack venv
 	scripts/system-deps.sh
 	$(CARGO) test --release --locked --workspace
 	$(PY) -m pytest python-check
+
+fmi-sim-check: pack
+	scripts/fmi-sim-check.sh
 
 bench: pack
 	$(CARGO) bench --locked --bench fmi_abi

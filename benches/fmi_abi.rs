@@ -693,50 +693,30 @@ fn rust_baselines<'a>(id: &str, inputs: &'a Resolved) -> Option<BaselineSet<'a>>
 /// `(params, state, inputs, t, h)`: the baseline pays one real call per step like the FMU
 /// does, and the callgrind runs can collect on `*_physics_step` / `*_physics_outputs`.
 mod physics_calls {
-    use powered_trailer::physics::car::{self, CarInputs, CarOutputs, CarParams, CarState};
-    use powered_trailer::physics::trailer::{self, TrailerInputs, TrailerOutputs, TrailerParams, TrailerState};
+    use powered_trailer::physics::{car, hitch, motor, trailer};
 
-    #[inline(never)]
-    pub fn car_physics_step(p: &CarParams, x: &CarState, u: &CarInputs, _t: f64, h: f64) -> CarState {
-        car::step(p, x, u, h).unwrap_or_else(|e| panic!("physics::car::step failed: {e}"))
+    /// `<m>_physics_step` and `<m>_physics_outputs` for one physics module; `$t` names the
+    /// time argument when the model's step takes one (the hitch samples on it).
+    macro_rules! calls {
+        ($m:ident, $step:ident, $outputs:ident, $P:ident, $X:ident, $U:ident, $Y:ident, |$t:ident| $($targ:ident)?) => {
+            #[inline(never)]
+            pub fn $step(p: &$m::$P, x: &$m::$X, u: &$m::$U, $t: f64, h: f64) -> $m::$X {
+                let _ = $t;
+                $m::step(p, x, u, $($targ,)? h)
+                    .unwrap_or_else(|e| panic!(concat!("physics::", stringify!($m), "::step failed: {}"), e))
+            }
+
+            #[inline(never)]
+            pub fn $outputs(p: &$m::$P, x: &$m::$X, u: &$m::$U) -> $m::$Y {
+                $m::outputs(p, x, u)
+            }
+        };
     }
 
-    #[inline(never)]
-    pub fn car_physics_outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
-        car::outputs(p, x, u)
-    }
-
-    #[inline(never)]
-    pub fn trailer_physics_step(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs, _t: f64, h: f64) -> TrailerState {
-        trailer::step(p, x, u, h).unwrap_or_else(|e| panic!("physics::trailer::step failed: {e}"))
-    }
-
-    #[inline(never)]
-    pub fn trailer_physics_outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> TrailerOutputs {
-        trailer::outputs(p, x, u)
-    }
-    use powered_trailer::physics::hitch::{self, HitchInputs, HitchOutputs, HitchParams, HitchState};
-    use powered_trailer::physics::motor::{self, MotorInputs, MotorOutputs, MotorParams, MotorState};
-
-    #[inline(never)]
-    pub fn motor_physics_step(p: &MotorParams, x: &MotorState, u: &MotorInputs, _t: f64, h: f64) -> MotorState {
-        motor::step(p, x, u, h).unwrap_or_else(|e| panic!("physics::motor::step failed: {e}"))
-    }
-
-    #[inline(never)]
-    pub fn motor_physics_outputs(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> MotorOutputs {
-        motor::outputs(p, x, u)
-    }
-
-    #[inline(never)]
-    pub fn hitch_physics_step(p: &HitchParams, x: &HitchState, u: &HitchInputs, t: f64, h: f64) -> HitchState {
-        hitch::step(p, x, u, t, h).unwrap_or_else(|e| panic!("physics::hitch::step failed: {e}"))
-    }
-
-    #[inline(never)]
-    pub fn hitch_physics_outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs {
-        hitch::outputs(p, x, u)
-    }
+    calls!(car, car_physics_step, car_physics_outputs, CarParams, CarState, CarInputs, CarOutputs, |t|);
+    calls!(trailer, trailer_physics_step, trailer_physics_outputs, TrailerParams, TrailerState, TrailerInputs, TrailerOutputs, |t|);
+    calls!(motor, motor_physics_step, motor_physics_outputs, MotorParams, MotorState, MotorInputs, MotorOutputs, |t|);
+    calls!(hitch, hitch_physics_step, hitch_physics_outputs, HitchParams, HitchState, HitchInputs, HitchOutputs, |t| t);
 }
 
 /// Parameters, inputs and state exactly as the model holds them after [`fresh_model`]: read

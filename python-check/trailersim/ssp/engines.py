@@ -185,6 +185,16 @@ def _ssd_experiment(ssp: Path) -> tuple[float, float | None, float | None]:
     return start, stop, step
 
 
+def _experiment(ssp: Path, req: dict) -> tuple[float, float, float, int]:
+    """Start, stop, step and number of steps: the archive's experiment, overridden by the request."""
+    start, stop, step = _ssd_experiment(ssp)
+    stop = req["stop_time"] if req["stop_time"] is not None else stop
+    step = req["step"] if req["step"] is not None else step
+    if stop is None or step is None:
+        raise SystemExit("the archive has no stopTime / baseStepSize and none was given")
+    return start, stop, step, int(round((stop - start) / step))
+
+
 def _child_libcosim(req: dict) -> dict:
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -193,12 +203,7 @@ def _child_libcosim(req: dict) -> dict:
     from libcosimpy._internal import get_last_error_message, libcosimc, wrap_function
 
     ssp = Path(req["ssp"])
-    start, stop, step = _ssd_experiment(ssp)
-    stop = req["stop_time"] if req["stop_time"] is not None else stop
-    step = req["step"] if req["step"] is not None else step
-    if stop is None or step is None:
-        raise SystemExit("the archive has no stopTime / baseStepSize and none was given")
-    n_steps = int(round((stop - start) / step))
+    start, stop, step, n_steps = _experiment(ssp, req)
     log_output_level(CosimLogLevel.WARNING)
     t_load = _time.perf_counter()
     # the step of the archive's OSP annotation (FixedStepAlgorithm baseStepSize) is used
@@ -256,12 +261,7 @@ def _child_ecos(req: dict) -> dict:
     from ecospy.lib import dll
 
     ssp = Path(req["ssp"])
-    start, stop, step = _ssd_experiment(ssp)
-    stop = req["stop_time"] if req["stop_time"] is not None else stop
-    step = req["step"] if req["step"] is not None else step
-    if stop is None or step is None:
-        raise SystemExit("the archive has no stopTime / baseStepSize and none was given")
-    n_steps = int(round((stop - start) / step))
+    start, stop, step, n_steps = _experiment(ssp, req)
     # FMU errors are logged at debug level only (see the module docstring)
     EcosLib.set_log_level("debug")
     t_load = _time.perf_counter()

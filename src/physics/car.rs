@@ -12,7 +12,7 @@ use super::planar::{
     axis_point, axle_lateral_forces, check_finite, check_step, grade_sin_cos, validate_start,
     validate_tyres_and_road, Frame, RoadLoad,
 };
-use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps, Rhs};
 use super::{require, NonFinite, ParamError};
 
 /// Parameters of the car, `physics.md` §1 table. FMI names in brackets where they differ.
@@ -401,6 +401,22 @@ fn rhs(
     )
 }
 
+/// The right-hand side over one RK4 sub-step: parameters, held inputs, the heading frame at
+/// the sub-step's start and the driver branch ([`rhs`]'s `branch`).
+struct SubStep<'a> {
+    p: &'a CarParams,
+    k: &'a Held,
+    fr: &'a Frame,
+    branch: Option<Clip>,
+}
+
+impl Rhs<7> for SubStep<'_> {
+    #[inline(always)]
+    fn eval(&self, s: &SVector<f64, 7>) -> SVector<f64, 7> {
+        rhs(self.p, self.k, self.fr, s, self.branch).0
+    }
+}
+
 /// One RK4 step with the driver branch held at `c`, monomorphised per branch so that the
 /// right-hand side is compiled without the branch test.
 #[inline(always)]
@@ -412,16 +428,16 @@ fn rk4_held(
     h: f64,
     c: Clip,
 ) -> SVector<f64, 7> {
+    let held = |branch| SubStep {
+        p,
+        k,
+        fr,
+        branch: Some(branch),
+    };
     match c {
-        Clip::Free => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
-            rhs(p, k, fr, s, Some(Clip::Free)).0
-        }),
-        Clip::High => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
-            rhs(p, k, fr, s, Some(Clip::High)).0
-        }),
-        Clip::Low => rk4_step(s0, h, &|s: &SVector<f64, 7>| {
-            rhs(p, k, fr, s, Some(Clip::Low)).0
-        }),
+        Clip::Free => rk4_step(s0, h, &held(Clip::Free)),
+        Clip::High => rk4_step(s0, h, &held(Clip::High)),
+        Clip::Low => rk4_step(s0, h, &held(Clip::Low)),
     }
 }
 
@@ -488,7 +504,16 @@ fn substep(
             return (s2, c1);
         }
     }
-    let s2 = rk4_step(s0, hs, &|s: &SVector<f64, 7>| rhs(p, k, &fr, s, None).0);
+    let s2 = rk4_step(
+        s0,
+        hs,
+        &SubStep {
+            p,
+            k,
+            fr: &fr,
+            branch: None,
+        },
+    );
     (s2, clip_at(p, k, &s2))
 }
 

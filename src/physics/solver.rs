@@ -37,32 +37,47 @@ pub fn all_finite(values: &[f64]) -> bool {
     values.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0
 }
 
+/// The right-hand side `f(x)` of an autonomous system `ẋ = f(x)`.
+///
+/// The models implement it on a small struct of what a sub-step holds (parameters, held
+/// inputs, heading frame) and mark `eval` `#[inline(always)]`, so that the four stage
+/// evaluations of [`rk4_step`] compile into one function. A closure works too (the blanket
+/// implementation, used by the tests), but LLVM may keep its body a separate function, called
+/// four times per step with the stage state and its derivative passed through memory: the
+/// car's and the trailer's steps took 1.20× and 1.26× as long that way
+/// (`docs/performance.md`), for the same result bit for bit.
+pub trait Rhs<const N: usize> {
+    /// ẋ at `x`.
+    fn eval(&self, x: &SVector<f64, N>) -> SVector<f64, N>;
+}
+
+impl<const N: usize, F: Fn(&SVector<f64, N>) -> SVector<f64, N>> Rhs<N> for F {
+    #[inline(always)]
+    fn eval(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
+        self(x)
+    }
+}
+
 /// One classic RK4 step of length `h` for the autonomous system `ẋ = f(x)`.
-#[inline]
-pub fn rk4_step<const N: usize, F>(x: &SVector<f64, N>, h: f64, f: &F) -> SVector<f64, N>
-where
-    F: Fn(&SVector<f64, N>) -> SVector<f64, N>,
-{
+#[inline(always)]
+pub fn rk4_step<const N: usize, F: Rhs<N>>(x: &SVector<f64, N>, h: f64, f: &F) -> SVector<f64, N> {
     let half = 0.5 * h;
-    let k1 = f(x);
-    let k2 = f(&(x + k1 * half));
-    let k3 = f(&(x + k2 * half));
-    let k4 = f(&(x + k3 * h));
+    let k1 = f.eval(x);
+    let k2 = f.eval(&(x + k1 * half));
+    let k3 = f.eval(&(x + k2 * half));
+    let k4 = f.eval(&(x + k3 * h));
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
 /// Integrates `ẋ = f(x)` over `h` with `substeps(h, h_max)` equal RK4 sub-steps of `h / n`
 /// (`≤ h_max`), so the result is the state at exactly `t + h`. `h ≤ 0` returns `x` unchanged.
 #[inline]
-pub fn rk4_substeps<const N: usize, F>(
+pub fn rk4_substeps<const N: usize, F: Rhs<N>>(
     x: SVector<f64, N>,
     h: f64,
     h_max: f64,
     f: F,
-) -> SVector<f64, N>
-where
-    F: Fn(&SVector<f64, N>) -> SVector<f64, N>,
-{
+) -> SVector<f64, N> {
     let n = substeps(h, h_max);
     if n == 0 {
         return x;
@@ -308,7 +323,9 @@ mod tests {
             (1e-4, 1e-3),
             (1.234, 0.01),
         ] {
-            let x = rk4_substeps(Vector1::new(0.0), h, h_max, |_| Vector1::new(1.0));
+            let x = rk4_substeps(Vector1::new(0.0), h, h_max, |_: &Vector1<f64>| {
+                Vector1::new(1.0)
+            });
             assert!(
                 (x[0] - h).abs() <= 4.0 * f64::EPSILON * h * substeps(h, h_max) as f64,
                 "h={h}: {}",
@@ -317,10 +334,10 @@ mod tests {
         }
         // ẋ = x over a step split into sub-steps reaches e^h (not e^(n·h_max)).
         let h = 0.0035;
-        let x = rk4_substeps(Vector1::new(1.0), h, 0.001, |s| *s);
+        let x = rk4_substeps(Vector1::new(1.0), h, 0.001, |s: &Vector1<f64>| *s);
         assert!((x[0] - h.exp()).abs() < 1e-15, "{}", x[0] - h.exp());
         // h = 0 leaves the state alone
-        let x = rk4_substeps(Vector2::new(1.0, 2.0), 0.0, 0.001, |_| {
+        let x = rk4_substeps(Vector2::new(1.0, 2.0), 0.0, 0.001, |_: &Vector2<f64>| {
             Vector2::new(f64::NAN, f64::NAN)
         });
         assert_eq!(x, Vector2::new(1.0, 2.0));

@@ -13,7 +13,7 @@ use super::planar::{
     axis_point, axle_lateral_forces, check_finite, check_step, grade_sin_cos, validate_start,
     validate_tyres_and_road, Frame, RoadLoad,
 };
-use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps, Rhs};
 use super::{require, NonFinite, ParamError, G};
 
 /// Parameters of the trailer, `physics.md` §2 table. FMI names in brackets where they differ.
@@ -386,6 +386,21 @@ fn rhs(p: &TrailerParams, k: &Held, fr: &Frame, s: &SVector<f64, 6>) -> Eval {
     }
 }
 
+/// The right-hand side over one RK4 sub-step: parameters, held inputs and the heading frame
+/// at the sub-step's start.
+struct SubStep<'a> {
+    p: &'a TrailerParams,
+    k: &'a Held,
+    fr: Frame,
+}
+
+impl Rhs<6> for SubStep<'_> {
+    #[inline(always)]
+    fn eval(&self, s: &SVector<f64, 6>) -> SVector<f64, 6> {
+        rhs(self.p, self.k, &self.fr, s).ds
+    }
+}
+
 /// Advances the trailer by `h` with the inputs held (§2), RK4 with `ceil(h/h_int)` equal
 /// sub-steps. Never touches `x`. Errors: a non-finite input or `h` (named), or a non-finite
 /// resulting state (first offending state named: x, y, psi, vx, vy, r).
@@ -406,8 +421,15 @@ pub fn step(
     if n > 0 {
         let hs = h / n as f64;
         for _ in 0..n {
-            let fr = k.frame(s[2]);
-            s = rk4_step(&s, hs, &|z: &SVector<f64, 6>| rhs(p, &k, &fr, z).ds);
+            s = rk4_step(
+                &s,
+                hs,
+                &SubStep {
+                    p,
+                    k: &k,
+                    fr: k.frame(s[2]),
+                },
+            );
         }
     }
     check_finite(&["x", "y", "psi", "vx", "vy", "r"], s.as_ref())?;

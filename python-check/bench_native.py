@@ -6,9 +6,11 @@
     options: --reps N  --stop T  --batch N (runs per batch)  --batch-stop T  --no-callgrind
              --sections 123
 
-All at h = 1 ms on ``dist/powered_trailer.ssp`` (the system JSON's wiring and mode 4; no
-scenario inputs, so no engine spends time on a table FMU), 60 s simulated by default. The
-machine is shared: the engines run interleaved round by round, medians and min–max reported.
+All at h = 1 ms on the cruise scenario exported as an SSP (``trailersim ssp --scenario
+cruise``: the system's wiring, mode 4, the trimmed start at 24.587 m/s, ``car.v_ref`` bound as
+the input's start value, so no engine spends time on a table FMU), 60 s simulated by default.
+The machine is shared: the engines run interleaved round by round, medians and min–max
+reported.
 
 1. Speed, per round: native recording nothing, native recording 10 signals (both Jacobi,
    like the engines; and Gauss–Seidel), Ecos and libcosim recording nothing (one
@@ -41,9 +43,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from trailersim import Master, load_system, native  # noqa: E402
+from trailersim import native, prepare  # noqa: E402
 from trailersim.ssp import engines  # noqa: E402
-from trailersim.system import fmu_dir  # noqa: E402
+from trailersim.ssp.export import export  # noqa: E402
 
 CYCLES = {"motor": 1303, "hitch": 1686, "car": 2089, "trailer": 2815}   # docs/performance.md
 RECORD10 = ["car.x", "car.y", "car.psi", "car.vx", "trailer.psi", "trailer.vx",
@@ -74,7 +76,8 @@ def run_engine(engine, ssp, stop):
 
 
 def run_fmpy(stop):
-    m = Master(load_system(), ordering="jacobi", record=["car.x", "hitch.F_axial", "motor.tau_wheel"])
+    m, _, _ = prepare("cruise", mode=4, ordering="jacobi",
+                      record=["car.x", "hitch.F_axial", "motor.tau_wheel"])
     c0 = time.process_time()
     r = m.run(stop, progress=False)
     return {"loop_wall": r.meta["wall_time"], "loop_cpu": None, "proc_cpu": time.process_time() - c0}
@@ -205,7 +208,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sections", default="123")
     ap.add_argument("--no-callgrind", action="store_true")
     a = ap.parse_args(argv)
-    ssp = fmu_dir() / "powered_trailer.ssp"
+    tmp = tempfile.TemporaryDirectory()
+    ssp = export(Path(tmp.name) / "cruise.ssp", scenario="cruise", mode=4, stop_time=a.stop)
     print(f"cosim: {native.binary()}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if "1" in a.sections:
         section_speed(a, ssp)

@@ -99,7 +99,8 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    #[inline]
+    /// The status of a call: OK and Warning go on, anything else stops the run.
+    #[inline(always)]
     fn check(
         &self,
         k: usize,
@@ -109,16 +110,22 @@ impl Ctx<'_> {
     ) -> Result<()> {
         match r {
             Ok(_) => Ok(()),
-            Err(e) => {
-                let name = &self.plan.comps[k].name;
-                Err(Error::Fmu {
-                    component: name.clone(),
-                    call,
-                    time: t,
-                    status: status_of(&e),
-                    message: self.log.last(name),
-                })
-            }
+            Err(e) => Err(self.failed(k, &e, call, t)),
+        }
+    }
+
+    /// Kept out of line: the time loop inlines only the status test (≈ 3 % fewer
+    /// instructions per system step, bench_native.py section 3).
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, k: usize, e: &Fmi2Error, call: &'static str, t: f64) -> Error {
+        let name = &self.plan.comps[k].name;
+        Error::Fmu {
+            component: name.clone(),
+            call,
+            time: t,
+            status: status_of(e),
+            message: self.log.last(name),
         }
     }
 }

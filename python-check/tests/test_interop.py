@@ -183,6 +183,12 @@ def test_scenario_export_carries_trim_inputs_and_stop_time(scenario_ssp):
     for k in ("trailer.x0", "car.F_trac0", "hitch.F_lc0"):
         name = k.split(".", 1)[1]
         assert f'name="{name}"><ssv:Real value="{tr[k]!r}"' in ssv, k
+    # the held speed is the input's start value, not a table FMU output
+    v_ref = float(master.signals["car.v_ref"].values[0])
+    assert f'name="v_ref"><ssv:Real value="{v_ref!r}"' in members["resources/car.ssv"].decode()
+    assert 'endConnector="v_ref"' not in ssd
+    # a scenario whose inputs are all constant needs no inputs FMU
+    assert "resources/inputs.fmu" not in ssp_members(scenario_ssp["cruise"])
 
 
 # ----------------------------------------------------------------------- 2. libcosim, ecos

@@ -14,9 +14,11 @@ model description, and the parameter values as :func:`trailersim.prepare` resolv
 trailer.*``; the trim of ``trim.py`` for a scenario that starts trimmed). Every parameter of
 every FMU is bound, with its value, so the file says everything a run depends on.
 
-A scenario export (``scenario="zigzag"``) adds the component ``inputs`` (a PythonFMU, see
-:mod:`trailersim.ssp.inputs`) whose outputs drive the inputs no connection drives
-(``car.delta``, ``car.v_ref``), and the scenario's stop time as ``DefaultExperiment``.
+A scenario export (``scenario="zigzag"``) binds each constant scenario input as the
+input's start value (``car.v_ref`` of every speed-holding scenario), adds the component
+``inputs`` (a PythonFMU, see :mod:`trailersim.ssp.inputs`) whose outputs drive the inputs
+given by a time table (``car.delta`` of the zigzag), if any, and the scenario's stop time as
+``DefaultExperiment``.
 
 Values are written with Python's ``repr`` (shortest round-trip decimal): libcosim (boost
 ``lexical_cast``) and ecos (pugixml ``as_double``, i.e. ``strtod``) read back the same double.
@@ -149,6 +151,13 @@ def resolve(scenario=None, mode: int | None = 4, overrides: dict | None = None,
         if comp in sys_.components and var in sys_.components[comp].info.variables:
             if sys_.components[comp].info.variables[var].causality == "parameter":
                 bound[k] = v
+    # A constant scenario input is bound as the input's start value (FMI 2.0 §2.2.7: settable
+    # before initialisation; libcosim and Ecos apply a binding to any variable): the same value
+    # the master sets each step, without a table FMU. Only time tables go to the inputs FMU.
+    for target in [t for t, sg in signals.items() if sg.times is None]:
+        comp, var = split_name(target)
+        if comp in sys_.components and var in sys_.components[comp].info.variables:
+            bound[target] = float(signals.pop(target).values[0])
     fmu_paths = {n: c.info.path for n, c in sys_.components.items()}
     label = f"{sc_name}, mode {mode}" if sc_name else (f"mode {mode}" if mode is not None else "")
     return SspSpec(system=sys_, parameters=bound, signals=signals, start_time=start,

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.HitchController" guid="{e0a6571e-7c90-5ce3-8f05-93d3686358af}" description="Load-sensing hitch (2-D spring-damper, load cell) and the trailer's force controller (off, P, PI, PID, PI + road-load feed-forward) asking the drive for a wheel torque (spec §4)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.HitchController" guid="{c37bd012-b555-5015-9475-2d3add309bb1}" description="Load-sensing hitch (2-D spring-damper, load cell) and the trailer's force controller (off, P, PI, PID, PI + road-load feed-forward) asking the drive for a wheel torque (spec §4)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="hitch" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -202,6 +202,12 @@
     <ScalarVariable name="ff_rho" valueReference="42" description="Air density of the feed-forward model (plausible [0.9, 1.4] kg/m3)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg/m3" min="0" start="1.2"/>
     </ScalarVariable>
+    <ScalarVariable name="F_brake_cmd" valueReference="43" description="Service-brake demand to the trailer: the braking the drive cannot regenerate (last controller sample, spec §8.3)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="F_brake_max" valueReference="44" description="The trailer's largest service-brake force (linked to the trailer's, spec §8.3) (plausible [0, 20000] N)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" min="0" start="6000"/>
+    </ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" description="Controller: 0 off (towed), 1 P, 2 PI, 3 PID, 4 PI + feed-forward" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="4" start="4"/>
     </ScalarVariable>
@@ -210,6 +216,9 @@
     </ScalarVariable>
     <ScalarVariable name="enable" valueReference="0" description="Clutch command to the drive (false in mode 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="brake" valueReference="1" description="Command the trailer's service brake with the braking the drive cannot regenerate (spec §8.3; default off: the paper's trailer has no brake)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -223,7 +232,8 @@
       <Unknown index="22" dependencies="9 10"/>
       <Unknown index="23" dependencies="9 10"/>
       <Unknown index="24" dependencies=""/>
-      <Unknown index="46" dependencies=""/>
+      <Unknown index="44" dependencies=""/>
+      <Unknown index="48" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="16"/>
@@ -235,7 +245,8 @@
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
-      <Unknown index="46"/>
+      <Unknown index="44"/>
+      <Unknown index="48"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Trailer" guid="{0b9956bc-aabe-59de-b579-cb45e3aedeb6}" description="Three-wheel trailer with a single steered and driven front wheel (3 DOF + pose): load transfer onto the drive wheel, traction limit, drawbar steering, rotating drive inertia (spec §2)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Trailer" guid="{ab53d624-7531-56ca-bf3c-58ab50d7cb3f}" description="Three-wheel trailer with a single steered and driven front wheel (3 DOF + pose): load transfer onto the drive wheel, traction limit, drawbar steering, rotating drive inertia (spec §2)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="trailer" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -187,6 +187,15 @@
     <ScalarVariable name="h_int" valueReference="42" description="Internal RK4 step (the communication step is split into equal sub-steps of at most h_int) (plausible [0.00001, 0.002] s)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.000001" max="0.01" start="0.001"/>
     </ScalarVariable>
+    <ScalarVariable name="F_brake_cmd" valueReference="43" description="Service-brake demand (from the hitch controller, spec §8.3; negative counts as 0)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="F_brake_max" valueReference="44" description="Largest service-brake force on the rear wheels (spec §8.3) (plausible [0, 20000] N)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" min="0" start="6000"/>
+    </ScalarVariable>
+    <ScalarVariable name="F_brake" valueReference="45" description="Service-brake force on the trailer along its x axis (opposes motion, holds at rest)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -204,7 +213,8 @@
       <Unknown index="16" dependencies="1"/>
       <Unknown index="17" dependencies="1"/>
       <Unknown index="18" dependencies=""/>
-      <Unknown index="19" dependencies="1 2 3 4"/>
+      <Unknown index="19" dependencies="1 2 3 4 42"/>
+      <Unknown index="44" dependencies="1 2 3 4 42"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="5"/>
@@ -222,6 +232,7 @@
       <Unknown index="17"/>
       <Unknown index="18"/>
       <Unknown index="19"/>
+      <Unknown index="44"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -38,7 +38,7 @@ U_RR = 0.1  # tanh(u / 0.1) of the rolling resistance (§1)
 MPH60 = 26.8224  # 60 mph, m/s (§6 accel_0_60)
 
 CAR_INPUTS = ["delta", "v_ref", "F_hitch_x", "F_hitch_y"]
-TRAILER_INPUTS = ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"]
+TRAILER_INPUTS = ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"]   # spec §5, §8.3
 
 
 # --------------------------------------------------------------------------------------------
@@ -259,7 +259,8 @@ def car_inputs_at(t):
 
 
 def trailer_inputs_at(t):
-    return (200.0 + 150.0 * math.sin(3.0 * t), 100.0, -40.0 * math.cos(t), 0.05 * math.sin(2.0 * t))
+    return (200.0 + 150.0 * math.sin(3.0 * t), 100.0, -40.0 * math.cos(t), 0.05 * math.sin(2.0 * t),
+            0.0)   # F_brake_cmd: no brake (spec §8.3)
 
 
 @pytest.mark.parametrize("which", ["car", "trailer"])

@@ -131,3 +131,49 @@ def test_energy_balance_closes(powered, name):
           f"residual {e['residual']:.2e}")
     assert e["wheel_regen"] > 0 and e["copper"] > 0 and e["friction"] > 0 and e["gear"] > 0
     assert abs(e["battery"] - e["sum"]) <= 1e-3 * e["battery_drawn"]
+
+
+@pytest.fixture(scope="module")
+def stop_runs(tmp_path_factory):
+    """A short stop: 0 → 12 m/s in 8 s, 4 s cruise, down to 0 in 8 s (1.5 m/s²), 6 s held;
+    the whole system in mode 4, loaded, the service brake off and on (spec §8.3)."""
+    p = tmp_path_factory.mktemp("stop") / "stop.csv"
+    p.write_text("time [s],speed [m/s]\n0,0\n8,12\n12,12\n20,0\n26,0\n")
+    rec = C.RECORD + ["trailer.F_brake", "hitch.F_brake_cmd"]
+    runs = {}
+    for brake in (False, True):
+        master, stop, info = prepare(str(p), mode=4, overrides={"hitch.brake": brake}, record=rec)
+        runs[brake] = (master.run(stop, progress=False), info)
+    return runs
+
+
+def test_stop_no_reverse_and_the_service_brake_takes_what_the_drive_cannot(stop_runs):
+    peaks = {}
+    for brake, (res, info) in stop_runs.items():
+        slow = res["car.vx"] < 2.0
+        t_slow = res.time[slow & (res.time > 14.0)]
+        peaks[brake] = float(np.max(np.abs(res["hitch.F_axial"][slow & (res.time > 14.0)])))
+        held = res.time > 22.0
+        print(f"brake {'on' if brake else 'off'}: peak |F_axial| below 2 m/s {peaks[brake]:.0f} N "
+              f"(from {t_slow[0]:.2f} s), min car.vx {res['car.vx'].min():.2e}, min trailer.vx "
+              f"{res['trailer.vx'].min():.2e} m/s, max F_brake {np.max(np.abs(res['trailer.F_brake'])):.0f} N")
+        # spec §8.2: the car never reverses (v_ref ≥ 0) and is held at standstill; the
+        # unbraked trailer rebounds on the hitch spring against the held car (≈ 2 Hz, a few
+        # cm/s), the braked one is held too
+        assert res["car.vx"].min() > -1e-6
+        assert res["trailer.vx"].min() > (-1e-3 if brake else -0.1)
+        assert np.max(np.abs(res["car.vx"][held])) < 1e-4
+        assert np.ptp(res["car.x"][held]) < 1e-3
+        if not brake:   # default off: the paper's trailer, no brake force at all
+            assert np.all(res["trailer.F_brake"] == 0.0) and np.all(res["hitch.F_brake_cmd"] == 0.0)
+        else:
+            cmd, tau = res["hitch.F_brake_cmd"], res["hitch.tau_cmd"]
+            on = cmd > 0
+            assert np.any(on)
+            # the brake only where the drive regenerates all it can (the controller sampled
+            # the drive's limit as it was at the start of the step: the previous record)
+            k = np.nonzero(on)[0]
+            k = k[k > 0]
+            assert np.allclose(tau[k], -res["motor.tau_regen_available"][k - 1], atol=1e-6, rtol=1e-9)
+            assert np.all(cmd <= info["parameters_all"]["trailer.F_brake_max"] + 1e-9)
+    assert peaks[True] < 0.5 * peaks[False], peaks

@@ -67,7 +67,9 @@ class HitchFMU:
         for v in self.md.modelVariables:
             if v.causality == "parameter":
                 assert v.start is not None, f"parameter {v.name} has no start value"
-                self.params[v.name] = int(v.start) if v.type == "Integer" else float(v.start)
+                self.params[v.name] = (int(v.start) if v.type == "Integer" else
+                                       v.start in ("true", "1") if v.type == "Boolean" else
+                                       float(v.start))
         assert set(HITCH_INPUTS) == {v.name for v in self.md.modelVariables if v.causality == "input"}
 
     def p(self, name):

@@ -47,7 +47,8 @@ def test_system_file_is_the_wiring_of_physics_5():
     s = load_system()
     assert list(s.components) == ["car", "hitch", "trailer", "motor"]
     pairs = {(c.source, c.target) for c in s.connections}
-    assert len(pairs) == len(s.connections) == 23
+    # 23 of §5 and the service-brake command of §8.3
+    assert len(pairs) == len(s.connections) == 24
     for side in ("x", "y", "vx", "vy"):
         assert (f"car.hitch_{side}", f"hitch.car_hitch_{side}") in pairs
         assert (f"trailer.tongue_{side}", f"hitch.tongue_{side}") in pairs
@@ -59,7 +60,8 @@ def test_system_file_is_the_wiring_of_physics_5():
               ("hitch.enable", "motor.enable"), ("motor.tau_wheel", "trailer.tau_wheel"),
               ("motor.tau_available", "hitch.tau_available"),
               ("motor.tau_regen_available", "hitch.tau_regen_available"),
-              ("trailer.F_drive_max", "hitch.F_drive_max")]:
+              ("trailer.F_drive_max", "hitch.F_drive_max"),
+              ("hitch.F_brake_cmd", "trailer.F_brake_cmd")]:
         assert p in pairs, p
     assert [c.type for c in s.connections if c.target == "motor.enable"] == ["Boolean"]
     # every input but the scenario's (car.delta, car.v_ref, hitch.F_ref) is driven

@@ -19,7 +19,7 @@ static INFO: ModelInfo = ModelInfo {
                   speed loop and the hitch force at its ball (spec §1)",
     default_step: 1e-3,
     default_stop_time: 10.0,
-    spec_sections: &["1"],
+    spec_sections: &["1", "8.2"],
 };
 
 static TABLE: Table<Car> = Table::declared::<CarParams>();

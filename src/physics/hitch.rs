@@ -95,6 +95,9 @@ crate::declare! {
     param mode: integer = 4, "mode", "", "Controller: 0 off (towed), 1 P, 2 PI, 3 PID, 4 PI + feed-forward" { min: 0, max: 4 };
     param seed: integer = 1, "seed", "", "Seed of the load-cell noise";
     discrete_output enable: boolean, "enable", "", "Clutch command to the drive (false in mode 0)";
+    discrete_output f_brake_cmd: real, "F_brake_cmd", "N", "Service-brake demand to the trailer: the braking the drive cannot regenerate (last controller sample, spec §8.3)";
+    param f_brake_max: real = 6000.0, "F_brake_max", "N", "The trailer's largest service-brake force (linked to the trailer's, spec §8.3)" { min: 0.0, plausible: (0.0, 20_000.0) };
+    param brake: boolean = false, "brake", "", "Command the trailer's service brake with the braking the drive cannot regenerate (spec §8.3; default off: the paper's trailer has no brake)";
 }
 
 impl HitchParams {
@@ -119,6 +122,8 @@ pub struct HitchState {
     pub e_prev: f64,
     /// Wheel torque demand of the last sample [N·m].
     pub tau_cmd: f64,
+    /// Service-brake demand of the last sample [N] (spec §8.3).
+    pub f_brake_cmd: f64,
     /// Drive engaged, from the last sample.
     pub enable: bool,
     /// SplitMix64 generator state (starts at `seed` as a 64-bit two's-complement integer).
@@ -158,6 +163,7 @@ impl HitchState {
             e_f: 0.0,
             e_prev: 0.0,
             tau_cmd: 0.0,
+            f_brake_cmd: 0.0,
             enable: p.mode != 0,
             rng,
             gauss_spare: 0.0,
@@ -246,6 +252,7 @@ pub fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs
         delta_t: phi,
         tau_cmd: x.tau_cmd,
         enable: x.enable,
+        f_brake_cmd: x.f_brake_cmd,
     }
 }
 
@@ -363,6 +370,7 @@ fn sample(p: &HitchParams, s: &mut HitchState, u: &HitchInputs) {
     s.e_prev = e;
     if p.mode == 0 {
         s.tau_cmd = 0.0;
+        s.f_brake_cmd = 0.0;
         s.enable = false;
         return;
     }
@@ -381,7 +389,14 @@ fn sample(p: &HitchParams, s: &mut HitchState, u: &HitchInputs) {
     }
     // The inputs are finite here (checked by `step`): plain comparisons, lo ≤ 0 ≤ hi.
     let regen = u.tau_regen_available;
-    let lo = if regen > 0.0 { -regen } else { 0.0 };
+    let lo_drive = if regen > 0.0 { -regen } else { 0.0 };
+    // spec §8.3: with the service brake the actuator is drive + brake, its lower limit the
+    // drive's regeneration plus the brake's torque at the wheel radius
+    let lo = if p.brake {
+        lo_drive - p.r_w * p.f_brake_max
+    } else {
+        lo_drive
+    };
     let tyre = u.f_drive_max * p.r_w;
     let hi = if u.tau_available < tyre {
         u.tau_available
@@ -403,7 +418,15 @@ fn sample(p: &HitchParams, s: &mut HitchState, u: &HitchInputs) {
             s.int_e += p.t_s * (u_sat - u_unsat) / ((p.t_t + p.t_s) * p.ki);
         }
     }
-    s.tau_cmd = u_sat;
+    if u_sat < lo_drive {
+        // only with the brake on (lo < lo_drive): the drive regenerates what it can, the
+        // brake takes the rest
+        s.tau_cmd = lo_drive;
+        s.f_brake_cmd = (lo_drive - u_sat) / p.r_w;
+    } else {
+        s.tau_cmd = u_sat;
+        s.f_brake_cmd = 0.0;
+    }
     s.enable = true;
 }
 

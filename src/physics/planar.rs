@@ -219,6 +219,25 @@ pub(super) fn check_finite<const N: usize>(
 }
 
 /// Helpers of the car's and the trailer's tests.
+/// Time constant with which the brake stops the last creep at standstill, s (spec §8.2): the
+/// brake force is F_b = −clamp(F_ext + m·u/T_HOLD, −B, B) (B the brake demand, F_ext every
+/// other longitudinal force), which is −B·sign(u) while the car moves faster than
+/// ≈ (B + |F_ext|)·T_HOLD/m (≈ 0.1 m/s) and exactly cancels F_ext at rest (u̇ = −u/T_HOLD):
+/// the car is held with no creep and is never pushed backwards. λ·h_int = 0.1 at 1 ms.
+pub const T_HOLD: f64 = 0.01;
+
+/// A brake of demand `b` ≥ 0 on a body of mass `m` at speed `u` with every other longitudinal
+/// force `f_ext` (spec §8.2): F_b = −clamp(f_ext + m·u/T_HOLD, −b, b). It opposes motion with
+/// the full demand while moving, holds the body at rest against any force below `b`, and never
+/// pushes it backwards from rest. Shared by car and trailer.
+#[inline]
+pub fn brake_force(b: f64, m: f64, u: f64, f_ext: f64) -> f64 {
+    // a held branch is evaluated a little past its boundary inside an RK4 step: b < 0 there
+    // means no brake, not a negative one
+    let b = fmax(b, 0.0);
+    -fmin(fmax(f_ext + m * u * (1.0 / T_HOLD), -b), b)
+}
+
 #[cfg(test)]
 pub(super) mod testing {
     /// `s0` advanced by `round(t_end / h)` calls of `step(s, h)`.

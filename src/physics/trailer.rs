@@ -10,7 +10,8 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::planar::{
-    axis_point, axle_lateral_forces, check_finite, check_step, grade_sin_cos, Frame, RoadLoad,
+    axis_point, axle_lateral_forces, brake_force, check_finite, check_step, grade_sin_cos, Frame,
+    RoadLoad,
 };
 use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps, Rhs};
 use super::{require, NonFinite, ParamError, G};
@@ -18,7 +19,7 @@ use super::{require, NonFinite, ParamError, G};
 crate::declare! {
     /// Parameters of the trailer, spec §2 table. FMI names in brackets where they differ.
     params TrailerParams;
-    /// Inputs of the trailer (§5: `tau_wheel`, `F_hitch_x`, `F_hitch_y`, `delta_t`), held over a step.
+    /// Inputs of the trailer (§5: `tau_wheel`, `F_hitch_x`, `F_hitch_y`, `delta_t`, `F_brake_cmd`), held over a step.
     inputs TrailerInputs;
     /// Outputs of the trailer (§5). `vx`, `vy` are the body-frame u, v; the tongue point and
     /// velocity are in the ground frame.
@@ -42,7 +43,7 @@ crate::declare! {
     output f_drive: real, "F_drive", "N", "Drive force along the wheel after the traction limit" { depends: ["tau_wheel"] };
     output w_front: real, "W_front", "N", "Normal load on the drive wheel" { depends: ["tau_wheel"] };
     output f_drive_max: real, "F_drive_max", "N", "Traction limit of the drive wheel when driving";
-    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"] };
+    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"] };
     param m: real = 1500.0, "m", "kg", "Mass (paper: loaded 1500, unloaded 1000)" { min: 1.0, plausible: (100.0, 3000.0) };
     param iz: real = 1580.0, "Iz", "kg.m2", "Yaw moment of inertia" { min: 1.0, plausible: (100.0, 6000.0) };
     retired real "l";
@@ -67,6 +68,9 @@ crate::declare! {
     param psi0: real = 0.0, "psi0", "rad", "Initial heading";
     param v0: real = 0.0, "v0", "m/s", "Initial longitudinal speed" { display: "km/h", plausible: (0.0, 45.0) };
     param h_int: real = H_INT_DEFAULT, "h_int", "s", "Internal RK4 step (the communication step is split into equal sub-steps of at most h_int)" { min: 1e-6, max: 0.01, plausible: (1e-5, 2e-3) };
+    input f_brake_cmd: real = 0.0, "F_brake_cmd", "N", "Service-brake demand (from the hitch controller, spec §8.3; negative counts as 0)";
+    param f_brake_max: real = 6000.0, "F_brake_max", "N", "Largest service-brake force on the rear wheels (spec §8.3)" { min: 0.0, plausible: (0.0, 20_000.0) };
+    output f_brake: real, "F_brake", "N", "Service-brake force on the trailer along its x axis (opposes motion, holds at rest)" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"] };
 }
 
 /// Default internal RK4 step, s. The fastest trailer mode is yaw at u_min = 2 m/s:
@@ -190,6 +194,10 @@ struct Held {
     inv_m: f64,
     inv_iz: f64,
     inv_u_min: f64,
+    /// service-brake demand min(max(F_brake_cmd, 0), F_brake_max), N
+    brake: f64,
+    /// m_x, kg
+    m_x: f64,
 }
 
 impl Held {
@@ -213,6 +221,8 @@ impl Held {
             inv_m: 1.0 / p.m,
             inv_iz: 1.0 / p.iz,
             inv_u_min: 1.0 / p.u_min,
+            brake: fmin(fmax(i.f_brake_cmd, 0.0), p.f_brake_max),
+            m_x: p.m_x(),
         }
     }
 
@@ -269,6 +279,7 @@ struct Eval {
     f_d: f64,
     w_f: f64,
     f_rr: f64,
+    f_b: f64,
 }
 
 /// Right-hand side of §2 for s = [X, Y, ψ, u, v, r]:
@@ -298,8 +309,16 @@ fn rhs(p: &TrailerParams, k: &Held, fr: &Frame, s: &SVector<f64, 6>) -> Eval {
     let lat_f = f_d * k.sd + fyf * k.cd;
     // (m·v·r + F_d cos δ_t − F_yf sin δ_t − F_rr − F_aero − F_grade + Fhx)/m_x, the
     // heading-dependent term last (shortest dependency chain)
-    let u_dot = fhx * k.inv_mx
-        + (p.m * v * r + f_d * k.cd - fyf * k.sd - f_rr - f_aero - k.road.f_grade) * k.inv_mx;
+    let (u_dot, f_b) = if k.brake > 0.0 {
+        // spec §8.3: the service brake opposes motion and holds at rest, as the car's (§8.2)
+        let f_ext = fhx + (p.m * v * r + f_d * k.cd - fyf * k.sd - f_rr - f_aero - k.road.f_grade);
+        let f_b = brake_force(k.brake, k.m_x, u, f_ext);
+        ((f_ext + f_b) * k.inv_mx, f_b)
+    } else {
+        let u_dot = fhx * k.inv_mx
+            + (p.m * v * r + f_d * k.cd - fyf * k.sd - f_rr - f_aero - k.road.f_grade) * k.inv_mx;
+        (u_dot, 0.0)
+    };
     let v_dot = -u * r + (lat_f + fyr + fhy) * k.inv_m;
     let r_dot = (p.a * lat_f - p.b * fyr + (p.a + p.f) * fhy) * k.inv_iz;
     let (x_dot, y_dot) = hd.ground_velocity(u, v);
@@ -308,6 +327,7 @@ fn rhs(p: &TrailerParams, k: &Held, fr: &Frame, s: &SVector<f64, 6>) -> Eval {
         f_d,
         w_f,
         f_rr,
+        f_b,
     }
 }
 
@@ -337,8 +357,20 @@ pub fn step(
 ) -> Result<TrailerState, NonFinite> {
     check_step(h)?;
     check_finite(
-        &["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t"],
-        &[u.tau_wheel, u.f_hitch_x, u.f_hitch_y, u.delta_t],
+        &[
+            "tau_wheel",
+            "F_hitch_x",
+            "F_hitch_y",
+            "delta_t",
+            "F_brake_cmd",
+        ],
+        &[
+            u.tau_wheel,
+            u.f_hitch_x,
+            u.f_hitch_y,
+            u.delta_t,
+            u.f_brake_cmd,
+        ],
     )?;
     let k = Held::new(p, u);
     let n = substeps(h, p.h_int);
@@ -395,6 +427,7 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
         w_front: e.w_f,
         f_drive_max: drive_max(p, &k, e.f_rr),
         ax: e.ds[3],
+        f_brake: e.f_b,
     }
 }
 

@@ -3,7 +3,7 @@
 Per cycle (UDDS, HWFET), towed (mode 0) and each powered mode, loaded and unloaded trailer:
 energy per distance at the car's wheels and at the trailer's battery, regeneration, SOC at
 the end, range to SOC 0 (extrapolated from one cycle), hitch force, drive saturation, trace
-miss; the trailer's service brake (issue 10) on and off at the stops; plots of the speed
+miss; the trailer's service brake (spec §8.3) on and off at the stops; plots of the speed
 trace against the achieved speed, the hitch force and the SOC.
 
 The runs are this module's own (not the report's plan): a cycle is 0.8–1.4 million steps, and
@@ -35,19 +35,6 @@ CAPTION = ("speed trace against the achieved speed (mph), hitch force F_axial (N
            "window's extreme), battery SOC (%)")
 
 
-BRAKE_REC = ["trailer.F_brake", "hitch.F_brake_cmd"]
-
-
-def has_brake() -> bool:
-    """Whether the FMUs have the trailer's service brake (issue 10)."""
-    from ..system import load_system
-    try:
-        load_system().variable("hitch.brake")
-        return True
-    except (KeyError, ValueError):
-        return False
-
-
 def plan(groups, quick):
     return []         # see the module docstring: the section runs its own
 
@@ -56,7 +43,7 @@ def _one(cycle: str, mode, overrides: dict, stream) -> dict:
     from .. import cycles as C
     from ..scenario import prepare
     car_only = mode is None
-    rec = C.RECORD_CAR if car_only else C.RECORD + (BRAKE_REC if has_brake() else [])
+    rec = C.RECORD_CAR if car_only else C.RECORD + ["trailer.F_brake", "hitch.F_brake_cmd"]
     master, stop, info = prepare(cycle, mode=mode, overrides=overrides,
                                  components=["car"] if car_only else None, record=rec)
     res = master.run(stop, progress=False)
@@ -75,8 +62,7 @@ def _one(cycle: str, mode, overrides: dict, stream) -> dict:
         m["plot"]["F_axial"] = fw[np.arange(n), pick]
         m["plot"]["tF"] = t[:n * k].reshape(n, k)[np.arange(n), pick]
         m["plot"]["soc"] = res["motor.soc"][::k]
-        m["brake_J"] = (float(np.trapezoid(np.abs(res["trailer.F_brake"] * res["trailer.vx"]), t))
-                        if "trailer.F_brake" in res else 0.0)
+        m["brake_J"] = float(np.trapezoid(np.abs(res["trailer.F_brake"] * res["trailer.vx"]), t))
         m["E_bat"] = info["parameters_all"].get("motor.E_bat")
         m["soc0"] = float(res["motor.soc"][0])
     m["wall"] = res.wall_time
@@ -95,8 +81,7 @@ def run_all(cycles=GROUPS, stream=None) -> dict:
         for load, ov in LOADS.items():
             for mode in MODES:
                 out[cyc, load, mode, False] = _one(cyc, mode, dict(ov), stream)
-        if has_brake():
-            out[cyc, "loaded", 4, True] = _one(cyc, 4, dict(BRAKE), stream)
+        out[cyc, "loaded", 4, True] = _one(cyc, 4, dict(BRAKE), stream)
     return out
 
 
@@ -111,8 +96,6 @@ def _plot(cyc: str, R: dict, path):
     for key, lab, st in (((cyc, "loaded", 0, False), "towed", "C0-"),
                          ((cyc, "loaded", 4, False), "PI+FF", "C1-"),
                          ((cyc, "loaded", 4, True), "PI+FF + service brake", "C2-")):
-        if key not in R:
-            continue
         q = R[key]["plot"]
         a2.plot(q["tF"], q["F_axial"], st, lw=0.7, label=lab)
     a2.set_ylabel("hitch force F_axial (N)")
@@ -163,8 +146,6 @@ def tables_html(R: dict, cycles) -> str:
     brows = []
     for cyc in cycles:
         for brake in (False, True):
-            if (cyc, "loaded", 4, brake) not in R:
-                continue
             m = R[cyc, "loaded", 4, brake]
             brows.append([cyc, "on" if brake else "off", H.fmt(m["F_stop_max"], 0),
                           H.fmt(m["F_axial_max"], 0), H.fmt(m["F_axial_rms"], 1),
@@ -209,10 +190,9 @@ def section(ctx) -> Section | None:
     main, brake = tables_html(R, chosen)
     v = verdict(R, chosen)
     wall = time.perf_counter() - t0
-    stops = "; ".join(
-        f"{c.upper()} {R[c, 'loaded', 4, False]['F_stop_max']:.0f} N without"
-        + (f", {R[c, 'loaded', 4, True]['F_stop_max']:.0f} N with it" if (c, "loaded", 4, True) in R
-           else " (these FMUs have no service brake)") for c in chosen)
+    f_stop = {c: (R[c, "loaded", 4, False]["F_stop_max"], R[c, "loaded", 4, True]["F_stop_max"])
+              for c in chosen}
+    stops = "; ".join(f"{c.upper()} {a:.0f} N without, {b:.0f} N with it" for c, (a, b) in f_stop.items())
     body = f"""
 <p><b>{H.esc(v)}</b></p>
 <p>The EPA's city (UDDS, 1369 s, 7.45 mi) and highway (HWFET, 765 s, 10.26 mi) cycles as
@@ -223,7 +203,7 @@ signals at every step (the balance battery = wheel + gear + copper + friction cl
 0.1 %, tested); range to SOC 0 is extrapolated linearly from one cycle's SOC use (the cycle
 repeated at the same consumption), not simulated. At stops (the car below {STOP_SPEED:g} m/s,
 where regeneration fades) the unbraked trailer is stopped through the hitch; the trailer's
-service brake (issue 10, off by default) takes the braking the drive cannot regenerate:
+service brake (spec §8.3, off by default) takes the braking the drive cannot regenerate:
 peak hitch force at stops, PI+FF loaded: {H.esc(stops)}. The trace miss is against the EPA band
 (±2 mph within ±1 s of the trace). The drive's friction B·ω_m² (spec §3: 0.01 N·m·s/rad,
 ≈ 2.8 kW at 55 mph) is a large part of the battery energy on the highway.</p>

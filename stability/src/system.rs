@@ -156,6 +156,8 @@ impl Cruise {
             f_hitch_x: ho.f_trailer_x,
             f_hitch_y: ho.f_trailer_y,
             delta_t: ho.delta_t,
+            // spec §8.3 wiring (0 unless the hitch's `brake` is on)
+            f_brake_cmd: ho.f_brake_cmd,
         };
         let omega = trailer::outputs(&c.trailer, &pt.trailer, &ti).omega_wheel;
         let mi = MotorInputs {

@@ -193,6 +193,7 @@ fn outputs_are_consistent_with_the_state() {
         f_hitch_x: 200.0,
         f_hitch_y: -50.0,
         delta_t: 0.05,
+        f_brake_cmd: 0.0,
     };
     let o = outputs(&p, &s, &i);
     let lt = p.a + p.f;
@@ -247,6 +248,7 @@ fn towed_with_steer_from_rest_and_backwards_stays_finite() {
             f_hitch_x: 300.0 * sign,
             f_hitch_y: 0.0,
             delta_t: 0.05,
+            f_brake_cmd: 0.0,
         };
         s = run(&p, s, &i, 1e-3, 2.0);
     }
@@ -275,6 +277,7 @@ fn steady_towed_turn_is_stable() {
         f_hitch_y: 100.0,
         delta_t: 0.0,
         tau_wheel: 0.0,
+        f_brake_cmd: 0.0,
     };
     let a = run(&p, TrailerState::initial(&p), &i, 1e-3, 10.0);
     let b = step(&p, &a, &i, 1e-3).unwrap();
@@ -298,6 +301,7 @@ fn converges_in_the_communication_step() {
         f_hitch_x: -200.0,
         f_hitch_y: 150.0,
         delta_t: 0.04,
+        f_brake_cmd: 0.0,
     };
     testing::assert_converges_in_the_communication_step("trailer", |h| {
         let s = run(&p, TrailerState::initial(&p), &i, h, 5.0);
@@ -325,6 +329,7 @@ fn h_int_default_is_micrometre_accurate() {
                 f_hitch_x: road_load(&fine, speed),
                 f_hitch_y: 150.0 * (3.0 * t).sin(),
                 delta_t: 0.05 * (std::f64::consts::PI * t).sin(),
+                f_brake_cmd: 0.0,
             };
             a = step(&fine, &a, &i, 1e-3).unwrap();
             b = step(&dflt, &b, &i, 1e-3).unwrap();
@@ -404,6 +409,7 @@ fn bench_step() {
         f_hitch_x: 200.0,
         f_hitch_y: 10.0,
         delta_t: 0.01,
+        f_brake_cmd: 0.0,
     };
     let mut s = TrailerState::initial(&p);
     let (ns, wall) = testing::bench_ns(|| {

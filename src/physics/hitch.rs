@@ -122,15 +122,15 @@ pub struct HitchState {
     pub e_prev: f64,
     /// Wheel torque demand of the last sample [N·m].
     pub tau_cmd: f64,
-    /// Service-brake demand of the last sample [N] (spec §8.3).
+    /// Service-brake demand of the last sample [N] (spec §8.3). The clutch command `enable` is
+    /// not kept: it is `mode ≠ 0` at every instant (a parameter's function, see [`outputs`]).
     pub f_brake_cmd: f64,
-    /// Drive engaged, from the last sample.
-    pub enable: bool,
     /// SplitMix64 generator state (starts at `seed` as a 64-bit two's-complement integer).
     pub rng: u64,
-    /// Second Box–Muller variate, kept for the next draw.
+    /// Second Box–Muller variate, kept for the next draw. Whether it is pending is not kept
+    /// either: one draw per sample (when `sigma_lc > 0`), so it is pending after an odd
+    /// number of samples (see [`gauss`]). Neither flag in the state keeps it at 128 bytes.
     pub gauss_spare: f64,
-    pub has_spare: bool,
     /// Noise of the current sample [N] (held until the next sample).
     pub noise: f64,
     /// Number of samples executed; the next one is at `t_start + samples·T_s`.
@@ -164,10 +164,8 @@ impl HitchState {
             e_prev: 0.0,
             tau_cmd: 0.0,
             f_brake_cmd: 0.0,
-            enable: p.mode != 0,
             rng,
             gauss_spare: 0.0,
-            has_spare: false,
             noise: 0.0,
             samples: 0,
             t_start: 0.0,
@@ -251,7 +249,8 @@ pub fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs
         phi,
         delta_t: phi,
         tau_cmd: x.tau_cmd,
-        enable: x.enable,
+        // the clutch follows the mode alone (spec §4: mode 0 off), before and after samples
+        enable: p.mode != 0,
         f_brake_cmd: x.f_brake_cmd,
     }
 }
@@ -371,7 +370,6 @@ fn sample(p: &HitchParams, s: &mut HitchState, u: &HitchInputs) {
     if p.mode == 0 {
         s.tau_cmd = 0.0;
         s.f_brake_cmd = 0.0;
-        s.enable = false;
         return;
     }
     let mut u_unsat = p.kp * e;
@@ -427,7 +425,6 @@ fn sample(p: &HitchParams, s: &mut HitchState, u: &HitchInputs) {
         s.tau_cmd = u_sat;
         s.f_brake_cmd = 0.0;
     }
-    s.enable = true;
 }
 
 /// `e^(−δ)` for `|δ| ≤ 1e-4` to within 5e-18 relative (Taylor to third order).
@@ -468,9 +465,10 @@ fn splitmix64(x: &mut u64) -> u64 {
 }
 
 /// Standard normal variate, Box–Muller: two per pair of uniforms, the second kept in the state.
+/// Called once per sample (only when `sigma_lc > 0`, a parameter fixed for the run), before
+/// `samples` counts it: the samples 0, 2, 4, … draw a pair, the odd ones take the spare.
 fn gauss(s: &mut HitchState) -> f64 {
-    if s.has_spare {
-        s.has_spare = false;
+    if s.samples % 2 == 1 {
         return s.gauss_spare;
     }
     const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
@@ -479,7 +477,6 @@ fn gauss(s: &mut HitchState) -> f64 {
     let r = (-2.0 * u1.ln()).sqrt();
     let (sn, cs) = (TAU * u2).sin_cos();
     s.gauss_spare = r * sn;
-    s.has_spare = true;
     r * cs
 }
 

@@ -80,7 +80,6 @@ pub fn trim_with(cfg: &Config, u0: f64, master: Master) -> Result<Trim, String> 
     hitch.t_start = 0.0;
     hitch.f_lc = f_ax;
     hitch.tau_cmd = tau;
-    hitch.enable = c.hitch.mode != 0;
     hitch.e_prev = f_ax + c.hitch.bias;
     let mut base = Point {
         car: CarState {
@@ -113,7 +112,6 @@ pub fn trim_with(cfg: &Config, u0: f64, master: Master) -> Result<Trim, String> 
         let next = cruise.step(&expand(&base, &z), h)?;
         // the discrete latches follow the iteration
         base.motor.engaged = next.motor.engaged;
-        base.hitch.enable = next.hitch.enable;
         let zn = reduce(&next);
         residual = idx
             .iter()

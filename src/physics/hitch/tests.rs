@@ -389,7 +389,10 @@ fn controller_algebra_per_mode() {
         ..Default::default()
     };
     let x = one_sample(&p, f, &u);
-    assert!(approx(x.tau_cmd, 1.2 * 80.0, 1e-12) && x.enable, "{x:?}");
+    assert!(
+        approx(x.tau_cmd, 1.2 * 80.0, 1e-12) && outputs(&p, &x, &u).enable,
+        "{x:?}"
+    );
     assert_eq!(x.int_e, 3.0);
     // steady e: P output stays Kp·e
     let mut y = x;
@@ -452,13 +455,16 @@ fn controller_algebra_per_mode() {
         mode: 0,
         ..Default::default()
     };
-    assert!(!HitchState::initial(&p).enable);
+    assert!(!outputs(&p, &HitchState::initial(&p), &u).enable);
     let x = one_sample(&p, 500.0, &u);
-    assert_eq!((x.tau_cmd, x.enable), (0.0, false));
+    assert_eq!((x.tau_cmd, outputs(&p, &x, &u).enable), (0.0, false));
     // before any sample: zero torque, enable by mode
     let p = HitchParams::default();
     let x0 = HitchState::initial(&p);
-    assert_eq!((x0.tau_cmd, x0.enable, x0.samples), (0.0, true, 0));
+    assert_eq!(
+        (x0.tau_cmd, outputs(&p, &x0, &u).enable, x0.samples),
+        (0.0, true, 0)
+    );
 }
 
 impl HitchState {
@@ -515,6 +521,69 @@ fn limits_clamp_and_no_feedthrough() {
     .unwrap();
     assert_eq!(x2.tau_cmd, x.tau_cmd);
     assert_eq!(x2.samples, 1);
+}
+
+#[test]
+fn service_brake_takes_what_the_drive_cannot_regenerate() {
+    // spec §8.3: with `brake` on the actuator is drive + brake; the drive regenerates down to
+    // −tau_regen_available, the brake the rest (up to F_brake_max), F_brake_cmd in N
+    let off = HitchParams {
+        mode: 1,
+        ..Default::default()
+    };
+    let on = HitchParams { brake: true, ..off };
+    assert!(!off.brake, "default off: the paper's trailer has no brake");
+    let u = HitchInputs {
+        tau_regen_available: 50.0,
+        ..inline_inputs(0.0)
+    };
+    let demand_at = |p: &HitchParams, f: f64, u: &HitchInputs| {
+        let x = one_sample(p, f, u);
+        let y = outputs(p, &x, u);
+        (x.tau_cmd, y.tau_cmd, y.f_brake_cmd)
+    };
+    let demand = |p: &HitchParams, f: f64| demand_at(p, f, &u);
+    // a braking demand the drive cannot take: off, the drive saturates and nothing brakes
+    let e = -500.0;
+    let (tau, tau_out, brake) = demand(&off, e);
+    assert_eq!((tau, tau_out, brake), (-50.0, -50.0, 0.0));
+    // on: the drive still regenerates all it can, the brake takes the rest of Kp·e
+    let (tau, tau_out, brake) = demand(&on, e);
+    assert_eq!((tau, tau_out), (-50.0, -50.0));
+    assert!(
+        approx(brake, (on.kp * -e - 50.0) / on.r_w, 1e-12),
+        "{brake}"
+    );
+    // beyond the brake's torque the sum saturates at F_brake_max
+    let (tau, _, brake) = demand(&on, -1e5);
+    assert_eq!(tau, -50.0);
+    assert!(approx(brake, on.f_brake_max, 1e-12), "{brake}");
+    // what the drive can regenerate never goes to the brake
+    let (tau, _, brake) = demand(&on, -20.0);
+    assert_eq!((tau, brake), (on.kp * -20.0, 0.0));
+    // no regeneration (declutched, faded): every braking torque goes to the brake
+    let faded = HitchInputs {
+        tau_regen_available: 0.0,
+        ..u
+    };
+    let (tau, _, brake) = demand_at(&on, -20.0, &faded);
+    assert_eq!(tau, 0.0);
+    assert!(approx(brake, on.kp * 20.0 / on.r_w, 1e-12), "{brake}");
+    // driving demands are the drive's; mode 0 commands nothing
+    assert_eq!(demand(&on, 100.0).2, 0.0);
+    assert_eq!(demand(&HitchParams { mode: 0, ..on }, e), (0.0, 0.0, 0.0));
+    // F_brake_cmd is of the last sample, like tau_cmd: the current inputs do not move it
+    let x = one_sample(&on, e, &u);
+    let y = outputs(
+        &on,
+        &x,
+        &HitchInputs {
+            tau_regen_available: 855.0,
+            omega_wheel: 99.0,
+            ..u
+        },
+    );
+    assert_eq!(y.f_brake_cmd, outputs(&on, &x, &u).f_brake_cmd);
 }
 
 #[test]
@@ -607,7 +676,8 @@ fn sampling_is_independent_of_h() {
                 assert_eq!(a.samples, b.samples, "h {h}");
                 // the noise draws are bit-identical: one per sample whatever h
                 assert_eq!(a.noise.to_bits(), b.noise.to_bits(), "h {h}");
-                assert_eq!(a.enable, b.enable);
+                assert!(outputs(&p, a, &inline_inputs(0.0)).enable);
+                assert!(outputs(&p, b, &inline_inputs(0.0)).enable);
                 for (va, vb) in [
                     (a.tau_cmd, b.tau_cmd),
                     (a.f_lc, b.f_lc),

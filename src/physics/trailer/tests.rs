@@ -420,3 +420,65 @@ fn bench_step() {
         s.x
     );
 }
+
+#[test]
+fn service_brake_opposes_motion_and_holds_at_rest() {
+    // spec §8.3: B = min(max(F_brake_cmd, 0), F_brake_max), F_b = −clamp(F_ext + m_x·u/T_hold, −B, B)
+    let p = TrailerParams {
+        v0: 10.0,
+        ..TrailerParams::default()
+    };
+    let s0 = TrailerState::initial(&p);
+    let braked = TrailerInputs {
+        f_brake_cmd: 3000.0,
+        ..TrailerInputs::default()
+    };
+    let o = outputs(&p, &s0, &braked);
+    assert_eq!(o.f_brake, -3000.0, "the full demand against the motion");
+    let expect = -(road_load(&p, 10.0) + 3000.0) / p.m_x();
+    assert!((o.ax - expect).abs() < 1e-12, "ax {} vs {expect}", o.ax);
+    // the demand is clamped to F_brake_max; a negative one is no brake at all (bit for bit)
+    let hard = TrailerInputs {
+        f_brake_cmd: 1e5,
+        ..braked
+    };
+    assert_eq!(outputs(&p, &s0, &hard).f_brake, -p.f_brake_max);
+    let none = TrailerInputs::default();
+    let neg = TrailerInputs {
+        f_brake_cmd: -500.0,
+        ..none
+    };
+    assert_eq!(outputs(&p, &s0, &neg).f_brake, 0.0);
+    assert_eq!(run(&p, s0, &neg, 1e-3, 1.0), run(&p, s0, &none, 1e-3, 1.0));
+    // it stops the trailer (≈ 10 m/s / 2.1 m/s² ≈ 4.8 s) and never pushes it backwards
+    let mut s = s0;
+    let mut min_u = f64::INFINITY;
+    for _ in 0..8000 {
+        s = step(&p, &s, &braked, 1e-3).unwrap();
+        min_u = min_u.min(s.u);
+    }
+    assert!(
+        min_u > -1e-9 && s.u.abs() < 1e-9,
+        "min u {min_u}, u {}",
+        s.u
+    );
+    // held at rest against a pull below the demand, released above it
+    let pull = |f: f64| TrailerInputs {
+        f_hitch_x: f,
+        ..braked
+    };
+    let held = run(&p, s, &pull(2500.0), 1e-3, 2.0);
+    assert!(
+        held.u.abs() < 1e-9 && (held.x - s.x).abs() < 1e-6,
+        "{held:?}"
+    );
+    let f_b = outputs(&p, &held, &pull(2500.0)).f_brake;
+    assert!((f_b + 2500.0).abs() < 1e-6, "F_brake {f_b}");
+    let moving = run(&p, s, &pull(4000.0), 1e-3, 1.0);
+    let a = (1000.0 - road_load(&p, moving.u)) / p.m_x();
+    assert!(
+        moving.u > 0.3 && (moving.u - a).abs() < 0.05,
+        "u {} vs ≈ {a}",
+        moving.u
+    );
+}

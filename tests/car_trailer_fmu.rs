@@ -730,13 +730,17 @@ fn trailer_with_straight_wheel_and_no_hitch_force_goes_straight_forever() {
 /// At an operating point where every declared dependency has an effect (heading ≠ 0 so that
 /// both hitch-force components enter the body frame, a drive force so that δ_t enters u̇),
 /// changing one input at a time without a step changes exactly the outputs that
-/// ModelStructure declares dependent on it; all other outputs stay bit-identical.
+/// ModelStructure declares dependent on it; all other outputs stay bit-identical. `checked`
+/// picks the outputs judged at this point: the trailer's service brake (spec §8.3) needs two
+/// points, as a friction force does — sliding, F_brake = −B whatever the other forces while
+/// u̇ sees them all; held at rest, F_brake = −F_ext sees them all while u̇ = 0.
 fn feed_through_matches_model_structure(
     fmu: &Fmu,
     params: &[(&str, f64)],
     inputs: &[&str],
     base: &[f64],
     delta: &[f64],
+    checked: fn(&str) -> bool,
 ) {
     let deps = declared_dependencies(fmu);
     let outputs = fmu.reals("output");
@@ -757,7 +761,7 @@ fn feed_through_matches_model_structure(
         let before = get(&mut inst, &out_vrs);
         set1(fmu, &mut inst, input, base[j] + delta[j]);
         let after = get(&mut inst, &out_vrs);
-        for (i, o) in outputs.iter().enumerate() {
+        for (i, o) in outputs.iter().enumerate().filter(|(_, o)| checked(o)) {
             let changed = before[i].to_bits() != after[i].to_bits();
             let declared = deps[o].contains(*input);
             assert_eq!(
@@ -809,12 +813,25 @@ fn trailer_feed_through_is_what_model_structure_declares() {
             deps[o]
         );
     }
+    // moving (the brake, when applied, slides at −B): every output but F_brake
+    let with_brake = [TRAILER_INPUTS.as_slice(), &["F_brake_cmd"]].concat();
     feed_through_matches_model_structure(
         &fmu,
         &[("v0", 10.0), ("psi0", 0.3)],
-        &TRAILER_INPUTS,
-        &[100.0, -200.0, 50.0, 0.02],
-        &[300.0, 40.0, 30.0, 0.03],
+        &with_brake,
+        &[100.0, -200.0, 50.0, 0.02, 0.0],
+        &[300.0, 40.0, 30.0, 0.03, 3000.0],
+        |o| o != "F_brake",
+    );
+    // held at rest by the brake (F_ext ≈ 350 N < B = 1000 N): F_brake = −F_ext; a step of
+    // τ breaks the hold (F_brake = −B), and B − 800 N < F_ext lets it slide
+    feed_through_matches_model_structure(
+        &fmu,
+        &[("v0", 0.0), ("psi0", 0.3)],
+        &with_brake,
+        &[100.0, -200.0, 50.0, 0.02, 1000.0],
+        &[300.0, 40.0, 30.0, 0.03, -800.0],
+        |o| o == "F_brake",
     );
     // the new values are the formulas': F_drive = τ/r_w, x untouched
     let mut inst = started_with(&fmu, "trailer-feed-through-values", &[("v0", 10.0)]);
@@ -854,6 +871,7 @@ fn car_feed_through_is_what_model_structure_declares() {
         &CAR_INPUTS,
         &[0.02, 15.2, -250.0, 60.0],
         &[0.01, 0.1, 40.0, 30.0],
+        |_| true,
     );
 }
 

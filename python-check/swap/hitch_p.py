@@ -17,6 +17,8 @@ every communication point:
   max(min(tau_available, F_drive_max·r_w), 0))``, ``enable = true``. No integral, no
   feed-forward: in steady cruise the hitch carries ``F = RL·r_w/(r_w + Kp)`` (the paper's
   P controller; with ``Kp = 2`` and the loaded trailer at 55 mph, 22.26 N).
+  ``F_brake_cmd = 0``: this controller never commands the trailer's service brake (spec §8.3,
+  hitch.xml's ``brake`` off).
 
 Parameters (a subset of hitch.xml's, same names and units): ``k``, ``c``, ``tau_lc``,
 ``bias``, ``Kp``, ``r_w``, ``F_lc0``. The SSP export binds only those; hitch.xml's ``mode``,
@@ -81,6 +83,10 @@ class HitchP(Fmi2Slave):
         self.register_variable(Boolean("enable", causality=Fmi2Causality.output,
                                        variability=Fmi2Variability.discrete,
                                        initial=Fmi2Initial.calculated))
+        self.F_brake_cmd = 0.0    # no service brake (spec §8.3): the output stays 0
+        self.register_variable(Real("F_brake_cmd", causality=Fmi2Causality.output,
+                                    variability=Fmi2Variability.discrete,
+                                    initial=Fmi2Initial.calculated))
         self._f_lc = None
 
     # -- physics ----------------------------------------------------------------------

@@ -110,7 +110,7 @@ def test_base_export_is_valid_ssp_1_0_with_the_system_file(base_ssp):
     conns = {(c.get("startElement") + "." + c.get("startConnector"),
               c.get("endElement") + "." + c.get("endConnector"))
              for c in ssd.findall(".//ssd:Connection", NS)}
-    assert conns == {(c.source, c.target) for c in sysf.connections} and len(conns) == 23
+    assert conns == {(c.source, c.target) for c in sysf.connections} and len(conns) == 24   # spec §5 and §8.3
     # every connector: kind = causality, type and unit = the FMU's
     for comp in comps:
         info = sysf.components[comp.get("name")].info

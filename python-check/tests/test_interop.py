@@ -215,6 +215,26 @@ def test_engine_agrees_with_trailersim_like_for_like(engine, scenario, scenario_
     assert c.max_rel <= TOL, c.table([n for n, v in c.per_variable.items() if v > TOL])
 
 
+@pytest.mark.parametrize("engine", ["libcosim", "ecos"])
+def test_service_brake_runs_alike_in_engine(engine, tmp_path, record_property):
+    """spec §8.3 through a master we did not write: a 12 m/s stop (a user trace, 26 s) with the
+    trailer's service brake on, the new connection hitch.F_brake_cmd → trailer.F_brake_cmd
+    carried by the SSP; every output bit-identical to trailersim's."""
+    need(engine)
+    need("pythonfmu")
+    from trailersim.ssp.compare import compare
+    trace = tmp_path / "stop.csv"
+    trace.write_text("time [s],speed [m/s]\n0,0\n8,12\n12,12\n20,0\n26,0\n")
+    c = compare(str(trace), engine=engine, mode=4, overrides={"hitch.brake": True}, keep=True)
+    f_b = np.max(np.abs(c.engine_result["trailer.F_brake"]))
+    record_property("max_rel_deviation", c.max_rel)
+    print(f"  stop, service brake on, {engine}: {c.samples} samples, max rel deviation "
+          f"{c.max_rel:.3e} ({c.worst}), max |F_brake| {f_b:.0f} N")
+    assert {"trailer.F_brake", "hitch.F_brake_cmd"} <= set(c.per_variable)
+    assert f_b > 1000.0            # the brake acted (≈ 2.1 kN at this stop)
+    assert c.max_rel <= TOL, c.table([n for n, v in c.per_variable.items() if v > TOL])
+
+
 def test_engine_clocks():
     from trailersim.ssp.compare import engine_clock
     lc = engine_clock("libcosim", 0.0, 1e-3, 20000)

@@ -63,6 +63,10 @@ def test_cache_recomputes_nothing_and_keys_on_what_matters(tmp_path):
     assert key(RAMP.replace(step=5e-4), d) != k0                      # step
     assert key(RAMP.replace(stop_cap=12.0), d) != k0                  # the run itself
     assert key(RAMP.replace(payload=400.0), d) != k0                  # payload → parameters
+    assert key(RAMP.replace(brake=True), d) != k0                     # the service brake
+    braked = E.Evaluator(RAMP.replace(critical_speed=True, brake=True)).jobs(d)
+    assert {j["kind"]: j["overrides"].get("hitch.brake") for j in braked} == \
+        {"accel": True, "stability": None}          # the linearisation has no braking demand
 
 
 def test_optimum_meets_every_constraint_fresh_and_no_sweep_point_beats_it(tmp_path):

@@ -35,6 +35,8 @@ def _common(p: argparse.ArgumentParser):
     g.add_argument("--step", type=float, default=None, help="communication step [s] (default 1e-3)")
     g.add_argument("--stop-cap", type=float, default=None, help="cap every run's stop time [s]")
     g.add_argument("--loads", default=None, help="loaded,unloaded (default: the plan's)")
+    g.add_argument("--brake", action="store_true", help="the trailer has the service brake of spec §8.3 "
+                   "(hitch.brake on; default off, the paper's trailer)")
     g.add_argument("--payload", type=float, default=None, help=f"loaded payload [kg] (default {M.PAYLOAD0:g})")
     g.add_argument("--variables", default=",".join(M.VARIABLES),
                    help=f"design variables to vary (default all: {','.join(M.VARIABLES)})")
@@ -122,7 +124,7 @@ def _study(args):
         raise UsageError(f"--engine {args.engine!r}: expected fmpy or native")
     try:
         plan = make_plan(args.plan, engine=args.engine, step=args.step, stop_cap=args.stop_cap,
-                         loads=loads, payload=args.payload)
+                         loads=loads, payload=args.payload, brake=args.brake or None)
         ev = Evaluator(plan, cache_dir=None if args.no_cache else args.cache)
     except (ValueError, EvaluationError) as e:
         raise UsageError(str(e)) from None

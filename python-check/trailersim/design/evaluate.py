@@ -58,6 +58,9 @@ class Plan:
     stop_cap: float | None = None
     step: float | None = None
     engine: str = "fmpy"
+    # the trailer's service brake of spec §8.3 (hitch.brake): off, as the paper's trailer;
+    # on, the stops of the drive cycles no longer load the hitch (≈ 1.1 kN → tens of N)
+    brake: bool = False
 
     def payload_of(self, load: str) -> float:
         return self.payload if load == "loaded" else 0.0
@@ -293,13 +296,15 @@ class Evaluator:
         """One batch per load: the design's runs with that payload."""
         out = []
         for load in self.plan.loads:
-            ov = M.parameters(d, self.plan.payload_of(load))
+            ov_lin = M.parameters(d, self.plan.payload_of(load))
+            # the brake acts only on a braking demand: not part of the linearisation at speed
+            ov = {**ov_lin, "hitch.brake": True} if self.plan.brake else ov_lin
             b = [self._job("accel", s, load, ov) for s in self.plan.accel if s in self.available]
             b += [self._job("manoeuvre", s, load, ov) for s in self.plan.manoeuvres if s in self.available]
             b += [self._job("grade", s, load, ov) for s in self.plan.grade if s in self.available]
             b += [self._job("cycle", s, load, ov) for s in self.plan.cycles if s in self.available]
             if self.stability:
-                b.append(self._job("stability", None, load, ov))
+                b.append(self._job("stability", None, load, ov_lin))
             out.append(b)
         return out
 

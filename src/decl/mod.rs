@@ -94,13 +94,17 @@ pub struct Var<H, T> {
     pub display_unit: Option<&'static str>,
     pub min: Option<T>,
     pub max: Option<T>,
+    /// `min` and `max` with an absent bound as the type's finite extreme ([`Value::LOWEST`],
+    /// [`Value::HIGHEST`]): `range.0 <= v <= range.1` is the whole test of an acceptable
+    /// value, two comparisons that NaN and ±∞ fail too.
+    pub range: (T, T),
     pub plausible: Option<(T, T)>,
     pub get: fn(&H) -> T,
     /// `None` for outputs.
     pub set: Option<fn(&mut H, T)>,
 }
 
-impl<H, T: Copy> Var<H, T> {
+impl<H, T: Value> Var<H, T> {
     /// A row of [`declare!`](crate::declare).
     #[allow(clippy::too_many_arguments)]
     pub const fn new(
@@ -125,6 +129,16 @@ impl<H, T: Copy> Var<H, T> {
             display_unit: o.display,
             min: o.min,
             max: o.max,
+            range: (
+                match o.min {
+                    Some(min) => min,
+                    None => T::LOWEST,
+                },
+                match o.max {
+                    Some(max) => max,
+                    None => T::HIGHEST,
+                },
+            ),
             plausible: o.plausible,
             get,
             set,
@@ -182,11 +196,16 @@ pub fn require(name: &'static str, value: f64, ok: bool, what: &str) -> Result<(
 
 /// A value type a declaration can hold, with the check its declared bounds imply.
 pub trait Value: Copy + fmt::Display + PartialOrd {
+    /// The smallest and the largest finite value of the type.
+    const LOWEST: Self;
+    const HIGHEST: Self;
     fn is_finite_value(self) -> bool;
     fn as_f64(self) -> f64;
 }
 
 impl Value for f64 {
+    const LOWEST: f64 = -f64::MAX;
+    const HIGHEST: f64 = f64::MAX;
     fn is_finite_value(self) -> bool {
         self.is_finite()
     }
@@ -196,6 +215,8 @@ impl Value for f64 {
 }
 
 impl Value for i32 {
+    const LOWEST: i32 = i32::MIN;
+    const HIGHEST: i32 = i32::MAX;
     fn is_finite_value(self) -> bool {
         true
     }
@@ -205,6 +226,8 @@ impl Value for i32 {
 }
 
 impl Value for bool {
+    const LOWEST: bool = false;
+    const HIGHEST: bool = true;
     fn is_finite_value(self) -> bool {
         true
     }

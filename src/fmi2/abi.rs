@@ -46,37 +46,51 @@ pub unsafe fn with_instance<M: Model>(
     let inst = unsafe { &mut *inst };
     let status = match result {
         Ok(Ok(status)) => status,
-        Ok(Err(fail)) => {
-            inst.log
-                .log(fail.status, &format!("{function}: {}", fail.message));
-            fail.status
-        }
-        Err(panic) => {
-            inst.core.state = State::Fatal;
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            inst.log.log(
-                Status::Fatal,
-                &format!("{function}: internal error: {what}"),
-            );
-            Status::Fatal
-        }
+        Ok(Err(fail)) => refused(inst, function, fail),
+        Err(panic) => panicked(inst, function, panic),
     };
     status as c_int
+}
+
+/// Logs a refusal; out of line, so that the calls that succeed carry none of it.
+#[cold]
+#[inline(never)]
+fn refused<M: Model>(inst: &Instance<M>, function: &str, fail: Fail) -> Status {
+    inst.log
+        .log(fail.status, &format!("{function}: {}", fail.message));
+    fail.status
+}
+
+/// A caught panic makes the instance fatal.
+#[cold]
+#[inline(never)]
+fn panicked<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    panic: Box<dyn std::any::Any + Send>,
+) -> Status {
+    inst.core.state = State::Fatal;
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    inst.log.log(
+        Status::Fatal,
+        &format!("{function}: internal error: {what}"),
+    );
+    Status::Fatal
 }
 
 /// A slice from a C array, refusing NULL with n > 0.
 ///
 /// # Safety
 /// `p` is NULL or points to at least `n` valid elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fail> {
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Fail> {
     if n == 0 {
         Ok(&[])
     } else if p.is_null() {
-        Err(Fail::error(format!("{what} is NULL but n = {n}")))
+        Err(null_array(what, n))
     } else {
         Ok(unsafe { std::slice::from_raw_parts(p, n) })
     }
@@ -84,14 +98,20 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fai
 
 /// # Safety
 /// As [`slice`], writable.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Fail> {
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &'static str) -> Result<&'a mut [T], Fail> {
     if n == 0 {
         Ok(&mut [])
     } else if p.is_null() {
-        Err(Fail::error(format!("{what} is NULL but n = {n}")))
+        Err(null_array(what, n))
     } else {
         Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
+}
+
+#[cold]
+#[inline(never)]
+fn null_array(what: &'static str, n: usize) -> Fail {
+    Fail::error(format!("{what} is NULL but n = {n}"))
 }
 
 /// # Safety
@@ -266,7 +286,7 @@ simple_call!(reset, "fmi2Reset", Reset, reset);
 
 /// Get/Set of one variable type; `$to_c`/`$from_c` map the table's type to the C type.
 macro_rules! get_set {
-    ($get:ident, $set:ident, $gname:literal, $sname:literal, $cty:ty, $field:ident, $to_c:expr, $from_c:expr) => {
+    ($get:ident, $set:ident, $gname:literal, $sname:literal, $cty:ty, $column:ident, $to_c:expr, $from_c:expr) => {
         /// # Safety
         /// As [`with_instance`]; `vr` and `value` hold `n` elements.
         pub unsafe fn $get<M: Model>(
@@ -279,7 +299,7 @@ macro_rules! get_set {
                 with_instance::<M>(c, $gname, Call::GetValue, |inst| {
                     let vrs = slice(vr, n, "vr")?;
                     let out = slice_mut(value, n, "value")?;
-                    inst.get(M::table().$field, vrs, out, $to_c)
+                    inst.get(M::table().$column(), vrs, out, $to_c)
                 })
             }
         }
@@ -296,7 +316,7 @@ macro_rules! get_set {
                 with_instance::<M>(c, $sname, Call::SetValue, |inst| {
                     let vrs = slice(vr, n, "vr")?;
                     let values = slice(value, n, "value")?;
-                    inst.set(M::table().$field, vrs, values, $from_c)
+                    inst.set(M::table().$column(), vrs, values, $from_c)
                 })
             }
         }
@@ -309,7 +329,7 @@ get_set!(
     "fmi2GetReal",
     "fmi2SetReal",
     f64,
-    reals,
+    real_column,
     |v: f64| v,
     |v: f64| Ok(v)
 );
@@ -319,7 +339,7 @@ get_set!(
     "fmi2GetInteger",
     "fmi2SetInteger",
     Fmi2Integer,
-    integers,
+    integer_column,
     |v: i32| v,
     |v: i32| Ok(v)
 );
@@ -329,7 +349,7 @@ get_set!(
     "fmi2GetBoolean",
     "fmi2SetBoolean",
     Fmi2Boolean,
-    booleans,
+    boolean_column,
     |v: bool| if v { FMI2_TRUE } else { FMI2_FALSE },
     boolean_value
 );

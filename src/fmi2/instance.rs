@@ -8,7 +8,7 @@ use super::ffi::Status;
 use super::logger::Logger;
 use super::model::Model;
 use super::states::State;
-use super::table::Meta;
+use super::table::{Column, Meta};
 use crate::num::Num;
 
 /// Why a call was refused, with the status to return. The ABI wrapper logs it, prefixed by
@@ -255,6 +255,7 @@ impl<M: Model> Instance<M> {
 
     /// Recomputes stale outputs; refuses (contract §7.2) when one would not be finite, e.g.
     /// after inputs were set that overflow a feed-through output: no fmi2OK hands out ±∞.
+    #[inline(never)]
     fn refresh_outputs(&mut self) -> Result<(), Fail> {
         if self.outputs_stale {
             let refused = |why: String| {
@@ -300,46 +301,47 @@ pub trait Access<M, T: Copy> {
     fn meta(&self) -> &Meta;
     fn get(&self, m: &M) -> T;
     fn setter(&self) -> Option<fn(&mut M, T)>;
-    /// Why `value` is refused for this variable, if it is.
+    /// Whether `value` is acceptable for this variable: the fast path of fmi2Set*, a few
+    /// comparisons; [`Access::reject`] says why not.
+    fn admits(&self, value: T) -> bool;
+    /// Why `value` is refused for this variable, if it is (`None` exactly when admitted).
     fn reject(&self, value: T) -> Option<String>;
 }
 
-/// The variable with value reference `vr`: the one at position `vr`, unless a retired
-/// variable left a hole before it (value references are sorted, `Table::check`).
-#[inline]
-fn lookup<M, T: Copy, V: Access<M, T>>(vars: &[V], vr: u32) -> Option<&V> {
-    match vars.get(vr as usize) {
-        Some(v) if v.meta().vr == vr => Some(v),
-        _ => vars
-            .binary_search_by_key(&vr, |v| v.meta().vr)
-            .ok()
-            .map(|i| &vars[i]),
-    }
+/// The refusal of an unknown value reference.
+#[cold]
+fn unknown(vr: u32, type_name: &str) -> Fail {
+    Fail::error(format!(
+        "unknown value reference {vr} for a variable of type {type_name}"
+    ))
 }
 
 impl<M: Model> Instance<M> {
-    /// Reads `vrs` into `out`, converting each value with `to_c`; refuses unknown value
-    /// references before writing anything.
+    /// Reads `vrs` into `out`, converting each value with `to_c`; refuses an unknown value
+    /// reference and leaves the instance unchanged (contract §2). With the outputs current
+    /// (after fmi2DoStep) it reads in one pass, so `out` may then hold the values before the
+    /// unknown reference: FMI 2.0 leaves the values undefined after fmi2Error.
+    #[inline(always)]
     pub fn get<T: Copy, C, V: Access<M, T>>(
         &mut self,
-        vars: &[V],
+        col: Column<'_, V>,
         vrs: &[u32],
         out: &mut [C],
         to_c: impl Fn(T) -> C,
     ) -> Outcome {
-        if let Some(vr) = vrs.iter().find(|&&vr| lookup(vars, vr).is_none()) {
-            return Err(Fail::error(format!(
-                "unknown value reference {vr} for a variable of type {}",
-                V::TYPE_NAME
-            )));
+        if self.outputs_stale {
+            // Refreshing changes the instance (in Initialization Mode even its state): only
+            // for a call that will succeed.
+            if let Some(&vr) = vrs.iter().find(|&&vr| col.get(vr).is_none()) {
+                return Err(unknown(vr, V::TYPE_NAME));
+            }
+            self.refresh_outputs()?;
         }
-        self.refresh_outputs()?;
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = to_c(
-                lookup(vars, vr)
-                    .expect("checked above")
-                    .get(&self.core.model),
-            );
+            let Some(var) = col.get(vr) else {
+                return Err(unknown(vr, V::TYPE_NAME));
+            };
+            *o = to_c(var.get(&self.core.model));
         }
         Ok(Status::Ok)
     }
@@ -347,56 +349,79 @@ impl<M: Model> Instance<M> {
     /// Sets `vrs` to `values` (converted with `from_c`, which refuses C values that are no
     /// value of the type, e.g. an fmi2Boolean of 2) only if every one of them is acceptable:
     /// known, settable in this state, a value of its type, finite and within min/max.
+    #[inline(always)]
     pub fn set<T: Copy, C: Copy, V: Access<M, T>>(
         &mut self,
-        vars: &[V],
+        col: Column<'_, V>,
         vrs: &[u32],
         values: &[C],
         from_c: impl Fn(C) -> Result<T, String>,
     ) -> Outcome {
         let state = self.core.state;
+        // All or nothing: every value is checked before the first is written.
         for (&vr, &value) in vrs.iter().zip(values) {
-            let Some(var) = lookup(vars, vr) else {
-                return Err(Fail::error(format!(
-                    "unknown value reference {vr} for a variable of type {}",
-                    V::TYPE_NAME
-                )));
-            };
-            let meta = var.meta();
-            if !meta.kind.settable_in(state) {
-                return Err(Fail::error(format!(
-                    "cannot set {} (vr {vr}) in state {state:?}: {}",
-                    meta.name,
-                    meta.kind.why_not_settable(state)
-                )));
-            }
-            let value = match from_c(value) {
-                Ok(v) => v,
-                Err(why) => {
-                    return Err(Fail::error(format!(
-                        "{} (vr {vr}) refused: {why}; nothing was set",
-                        meta.name
-                    )))
-                }
-            };
-            if let Some(why) = var.reject(value) {
-                return Err(Fail::error(format!(
-                    "{} (vr {vr}) refused: {why}; nothing was set",
-                    meta.name
-                )));
+            let acceptable = col.get(vr).is_some_and(|var| {
+                var.meta().kind.settable_in(state)
+                    && from_c(value).is_ok_and(|value| var.admits(value))
+            });
+            if !acceptable {
+                return Err(refusal(col, state, vr, value, &from_c));
             }
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let var = lookup(vars, vr).expect("checked above");
-            let value = from_c(value).expect("checked above");
-            (var.setter().expect("checked: settable kinds have setters"))(
-                &mut self.core.model,
-                value,
-            );
-        }
+        write(&mut self.core.model, col, vrs, values, from_c);
         self.outputs_stale = true;
         Ok(Status::Ok)
     }
+}
+
+/// The second pass of fmi2Set*: every value checked, write them. Its own function so that
+/// its loop keeps its registers across the setter calls.
+#[inline(never)]
+fn write<M, T: Copy, C: Copy, V: Access<M, T>>(
+    model: &mut M,
+    col: Column<'_, V>,
+    vrs: &[u32],
+    values: &[C],
+    from_c: impl Fn(C) -> Result<T, String>,
+) {
+    for (&vr, &value) in vrs.iter().zip(values) {
+        if let (Some(var), Ok(value)) = (col.get(vr), from_c(value)) {
+            if let Some(set) = var.setter() {
+                set(model, value);
+            }
+        }
+    }
+}
+
+/// Why fmi2Set* refuses `value` for `vr` (the fast path found it unacceptable).
+#[cold]
+#[inline(never)]
+fn refusal<M, T: Copy, C: Copy, V: Access<M, T>>(
+    col: Column<'_, V>,
+    state: State,
+    vr: u32,
+    value: C,
+    from_c: &impl Fn(C) -> Result<T, String>,
+) -> Fail {
+    let Some(var) = col.get(vr) else {
+        return unknown(vr, V::TYPE_NAME);
+    };
+    let meta = var.meta();
+    if !meta.kind.settable_in(state) {
+        return Fail::error(format!(
+            "cannot set {} (vr {vr}) in state {state:?}: {}",
+            meta.name,
+            meta.kind.why_not_settable(state)
+        ));
+    }
+    let why = match from_c(value) {
+        Ok(value) => var.reject(value).unwrap_or_default(),
+        Err(why) => why,
+    };
+    Fail::error(format!(
+        "{} (vr {vr}) refused: {why}; nothing was set",
+        meta.name
+    ))
 }
 
 impl<M> Access<M, f64> for super::table::RealVar<M> {
@@ -410,25 +435,27 @@ impl<M> Access<M, f64> for super::table::RealVar<M> {
     fn setter(&self) -> Option<fn(&mut M, f64)> {
         self.set
     }
+    #[inline(always)]
+    fn admits(&self, v: f64) -> bool {
+        // An absent bound is ±f64::MAX: NaN and ±∞ fail the same two comparisons.
+        v >= self.range.0 && v <= self.range.1
+    }
     fn reject(&self, v: f64) -> Option<String> {
-        if !v.is_finite() {
-            return Some(format!("value {v} is not finite"));
+        if self.admits(v) {
+            return None;
         }
-        match (self.min, self.max) {
-            (Some(min), _) if v < min => Some(format!(
-                "value {} is below min = {} {}",
-                Num(v),
-                Num(min),
-                self.unit
-            )),
-            (_, Some(max)) if v > max => Some(format!(
+        Some(match (self.min, self.max) {
+            _ if !v.is_finite() => format!("value {v} is not finite"),
+            (Some(min), _) if v < min => {
+                format!("value {} is below min = {} {}", Num(v), Num(min), self.unit)
+            }
+            _ => format!(
                 "value {} is above max = {} {}",
                 Num(v),
-                Num(max),
+                Num(self.max.unwrap_or(f64::MAX)),
                 self.unit
-            )),
-            _ => None,
-        }
+            ),
+        })
     }
 }
 
@@ -442,6 +469,10 @@ impl<M> Access<M, i32> for super::table::IntegerVar<M> {
     }
     fn setter(&self) -> Option<fn(&mut M, i32)> {
         self.set
+    }
+    #[inline(always)]
+    fn admits(&self, v: i32) -> bool {
+        v >= self.range.0 && v <= self.range.1
     }
     fn reject(&self, v: i32) -> Option<String> {
         match (self.min, self.max) {
@@ -462,6 +493,10 @@ impl<M> Access<M, bool> for super::table::BooleanVar<M> {
     }
     fn setter(&self) -> Option<fn(&mut M, bool)> {
         self.set
+    }
+    #[inline(always)]
+    fn admits(&self, _: bool) -> bool {
+        true
     }
     fn reject(&self, _: bool) -> Option<String> {
         None

@@ -109,11 +109,7 @@ mod tests {
     }
 
     fn table(vars: &'static [Var<(), f64>]) -> Table<()> {
-        Table {
-            reals: vars,
-            integers: &[],
-            booleans: &[],
-        }
+        Table::new(vars, &[], &[])
     }
 
     #[test]

@@ -98,18 +98,108 @@ pub struct Table<M: 'static> {
     pub reals: &'static [RealVar<M>],
     pub integers: &'static [IntegerVar<M>],
     pub booleans: &'static [BooleanVar<M>],
+    /// Value reference → row, per type (Real, Integer, Boolean), computed from the rows by
+    /// [`Table::new`], so it cannot disagree with them.
+    slots: [Slots; 3],
+}
+
+/// Value reference → position of its row, for one variable type: fmi2Get/Set index their row
+/// directly, also past the holes retired variables leave (trailer `l`, `b_w`), instead of
+/// searching. Built at compile time from the rows.
+#[derive(Clone, Copy)]
+pub struct Slots([u16; Slots::CAPACITY]);
+
+impl Slots {
+    /// Value references of one type are below this; a table with more fails to compile.
+    pub const CAPACITY: usize = 256;
+    const NONE: u16 = u16::MAX;
+
+    const fn of<H, T>(vars: &[Var<H, T>]) -> Slots {
+        let mut slots = [Slots::NONE; Slots::CAPACITY];
+        let mut i = 0;
+        while i < vars.len() {
+            let vr = vars[i].meta.vr as usize;
+            assert!(
+                vr < Slots::CAPACITY,
+                "value reference beyond Slots::CAPACITY"
+            );
+            assert!(slots[vr] == Slots::NONE, "value reference used twice");
+            slots[vr] = i as u16;
+            i += 1;
+        }
+        Slots(slots)
+    }
+
+    /// The row of value reference `vr` in `vars` (the rows `self` was built from).
+    #[inline(always)]
+    pub fn row<'a, V>(&self, vars: &'a [V], vr: u32) -> Option<&'a V> {
+        // NONE is beyond every table, so one bounds check refuses both holes and strangers.
+        vars.get(*self.0.get(vr as usize)? as usize)
+    }
+}
+
+/// The rows of one variable type and their [`Slots`]: what fmi2Get/Set work on.
+pub struct Column<'a, V> {
+    pub vars: &'a [V],
+    pub slots: &'a Slots,
+}
+
+impl<V> Clone for Column<'_, V> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<V> Copy for Column<'_, V> {}
+
+impl<'a, V> Column<'a, V> {
+    /// The row of value reference `vr`, if there is one.
+    #[inline(always)]
+    pub fn get(self, vr: u32) -> Option<&'a V> {
+        self.slots.row(self.vars, vr)
+    }
 }
 
 impl<M> Table<M> {
+    /// The table of these rows (value references increasing in each, `Table::check`).
+    pub const fn new(
+        reals: &'static [RealVar<M>],
+        integers: &'static [IntegerVar<M>],
+        booleans: &'static [BooleanVar<M>],
+    ) -> Self {
+        Table {
+            reals,
+            integers,
+            booleans,
+            slots: [Slots::of(reals), Slots::of(integers), Slots::of(booleans)],
+        }
+    }
+
     /// The table of a model whose variables `D` declares.
     pub const fn declared<D: Declared<M>>() -> Self
     where
         M: 'static,
     {
-        Table {
-            reals: D::REALS,
-            integers: D::INTEGERS,
-            booleans: D::BOOLEANS,
+        Table::new(D::REALS, D::INTEGERS, D::BOOLEANS)
+    }
+
+    pub fn real_column(&self) -> Column<'_, RealVar<M>> {
+        Column {
+            vars: self.reals,
+            slots: &self.slots[0],
+        }
+    }
+
+    pub fn integer_column(&self) -> Column<'_, IntegerVar<M>> {
+        Column {
+            vars: self.integers,
+            slots: &self.slots[1],
+        }
+    }
+
+    pub fn boolean_column(&self) -> Column<'_, BooleanVar<M>> {
+        Column {
+            vars: self.booleans,
+            slots: &self.slots[2],
         }
     }
 

@@ -42,11 +42,7 @@ static REALS: &[RealVar<Growth>] = &[
     ),
     RealVar::new(1, "y", Kind::Output, "1", "x", Opts::NONE, |m| m.y, None),
 ];
-static TABLE: Table<Growth> = Table {
-    reals: REALS,
-    integers: &[],
-    booleans: &[],
-};
+static TABLE: Table<Growth> = Table::new(REALS, &[], &[]);
 
 impl Model for Growth {
     fn info() -> &'static ModelInfo {
@@ -94,7 +90,8 @@ fn started() -> Instance<Growth> {
 
 fn y(inst: &mut Instance<Growth>) -> f64 {
     let mut out = [0.0];
-    inst.get(TABLE.reals, &[1], &mut out, |v| v).unwrap();
+    inst.get(TABLE.real_column(), &[1], &mut out, |v| v)
+        .unwrap();
     out[0]
 }
 
@@ -106,7 +103,7 @@ fn a_non_finite_step_is_discarded_and_recoverable_from_a_saved_state() {
     let blob = snapshot::serialize("{guid}", &inst.core);
     let before = y(&mut inst);
 
-    inst.set(TABLE.reals, &[0], &[1e308], Ok).unwrap();
+    inst.set(TABLE.real_column(), &[0], &[1e308], Ok).unwrap();
     let fail = inst.do_step(0.5, 0.5).unwrap_err();
     assert_eq!(fail.status, Status::Discard);
     assert!(
@@ -151,7 +148,9 @@ fn a_non_finite_step_is_discarded_and_recoverable_from_a_saved_state() {
 #[test]
 fn a_refused_set_sets_nothing() {
     let mut inst = started();
-    let fail = inst.set(TABLE.reals, &[0, 1], &[2.0, 3.0], Ok).unwrap_err();
+    let fail = inst
+        .set(TABLE.real_column(), &[0, 1], &[2.0, 3.0], Ok)
+        .unwrap_err();
     assert!(
         fail.message.contains("y (vr 1)") && fail.message.contains("output"),
         "{}",
@@ -187,4 +186,108 @@ fn serialised_states_of_another_model_are_refused() {
         .err()
         .unwrap();
     assert!(err.contains("another version"), "{err}");
+}
+
+/// The rows of `TABLE` with a retired variable's hole at value reference 1.
+static HOLED_REALS: &[RealVar<Growth>] = &[
+    RealVar::new(
+        0,
+        "a",
+        Kind::Input,
+        "1/s",
+        "growth rate",
+        Opts {
+            min: Some(-10.0),
+            max: Some(10.0),
+            ..Opts::NONE
+        },
+        |m| m.a,
+        Some(|m: &mut Growth, v| m.a = v),
+    ),
+    RealVar::new(2, "y", Kind::Output, "1", "x", Opts::NONE, |m| m.y, None),
+];
+static HOLED: Table<Growth> = Table::new(HOLED_REALS, &[], &[]);
+
+#[test]
+fn value_references_index_their_rows_past_a_hole() {
+    let mut inst = started();
+    let col = HOLED.real_column();
+    let mut out = [0.0; 2];
+    inst.get(col, &[2, 0], &mut out, |v| v).unwrap();
+    assert_eq!(out, [1.0, 1.0], "y (vr 2, row 1) and a (vr 0, row 0)");
+    for vr in [1, 3, 255, 256, 65535, u32::MAX] {
+        let fail = inst.get(col, &[vr], &mut out[..1], |v| v).unwrap_err();
+        assert!(
+            fail.message
+                .contains(&format!("unknown value reference {vr} ")),
+            "{}",
+            fail.message
+        );
+        let fail = inst.set(col, &[0, vr], &[2.0, 2.0], Ok).unwrap_err();
+        assert!(
+            fail.message
+                .contains(&format!("unknown value reference {vr} ")),
+            "{}",
+            fail.message
+        );
+    }
+    inst.set(col, &[0], &[2.0], Ok).unwrap();
+    inst.get(col, &[0], &mut out[..1], |v| v).unwrap();
+    assert_eq!(out[0], 2.0);
+}
+
+#[test]
+fn the_fast_range_test_agrees_with_the_reasons() {
+    use super::instance::Access;
+    let bounded = &HOLED_REALS[0];
+    let open = &HOLED_REALS[1];
+    let values = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MAX,
+        -f64::MAX,
+        -10.0,
+        10.0,
+        f64::from_bits(10f64.to_bits() + 1),
+        -f64::from_bits(10f64.to_bits() + 1),
+        0.0,
+        -0.0,
+        5e-324,
+    ];
+    for v in values {
+        for var in [bounded, open] {
+            let why = var.reject(v);
+            assert_eq!(
+                var.admits(v),
+                why.is_none(),
+                "{} = {v}: {why:?}",
+                var.meta.name
+            );
+        }
+    }
+    assert!(!open.admits(f64::NAN) && !open.admits(f64::INFINITY));
+    assert!(open.admits(f64::MAX) && open.admits(-f64::MAX));
+    let msg = |v: f64| bounded.reject(v).unwrap();
+    assert!(msg(f64::NAN).contains("not finite"), "{}", msg(f64::NAN));
+    assert!(msg(-11.0).contains("below min = -10"), "{}", msg(-11.0));
+    assert!(msg(11.0).contains("above max = 10"), "{}", msg(11.0));
+    assert!(msg(f64::INFINITY).contains("not finite"));
+}
+
+#[test]
+fn a_refused_value_anywhere_in_the_list_sets_nothing() {
+    let mut inst = started();
+    let col = HOLED.real_column();
+    for bad in [f64::NAN, 11.0, -f64::INFINITY] {
+        let fail = inst.set(col, &[0, 0], &[3.0, bad], Ok).unwrap_err();
+        assert!(
+            fail.message.contains("a (vr 0) refused") && fail.message.contains("nothing was set"),
+            "{}",
+            fail.message
+        );
+    }
+    let mut out = [0.0];
+    inst.get(col, &[0], &mut out, |v| v).unwrap();
+    assert_eq!(out[0], 1.0, "a kept its start value");
 }

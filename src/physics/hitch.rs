@@ -19,8 +19,9 @@
 //!   absorbs the rounding of a master's time sum; it moves a sample by at most `tol`).
 //!
 //! The sample counter is an integer (`HitchState::samples`), so the sample instants never drift.
-//! `tau_cmd` and `enable` are outputs of the last sample (no direct feed-through from any input,
-//! §4 "Sampling and feed-through"); before the first sample they are `0` and `mode ≠ 0`.
+//! `tau_cmd` and `F_brake_cmd` (spec §8.3) are outputs of the last sample (no direct
+//! feed-through from any input, §4 "Sampling and feed-through"), `0` before the first sample;
+//! `enable` is `mode ≠ 0` throughout.
 //!
 //! The control law at a sample (`e = F_meas − F_ref`, `F_meas = f_lc + bias + noise`):
 //! ```text
@@ -31,6 +32,9 @@
 //! tau_cmd = min(max(u, lo), hi)
 //! ∫e   ← ∫e + T_s·e + β·(tau_cmd − u)/Ki,  β = T_s/(T_t + T_s)   (only if Ki > 0 and mode ≥ 2)
 //! ```
+//! With the service brake (`brake`, spec §8.3) `lo` is lowered by `r_w·F_brake_max`; the drive
+//! still gets at most its regeneration and the brake the rest, `F_brake_cmd = (lo_drive −
+//! u_sat)/r_w` when the saturated demand lies below the drive's limit `lo_drive`.
 //! The anti-windup and derivative discretisations and why they were chosen are spec §4.1.
 //!
 //! Modes (§4): 0 off (`enable = false`, `tau_cmd = 0`, the plain towed trailer; the load cell
@@ -153,7 +157,7 @@ pub struct HitchState {
 
 impl HitchState {
     /// The state at the start: `f_lc = F_lc0`, `∫e = int_e0`, no sample taken yet
-    /// (`tau_cmd = 0`, `enable = mode ≠ 0`), the noise generator seeded from `seed`.
+    /// (`tau_cmd = F_brake_cmd = 0`), the noise generator seeded from `seed`.
     pub fn initial(p: &HitchParams) -> Self {
         let rng = i64::from(p.seed) as u64;
         let x_s = p.t_s / p.tau_lc;
@@ -231,7 +235,8 @@ fn sin_cos_cached(cache: &mut [f64; 3], psi: f64) -> (f64, f64) {
 }
 
 /// The outputs at the current inputs (forces, angles: direct feed-through) and state
-/// (measured force, `tau_cmd`, `enable`: those of the last sample), spec §4–§5.
+/// (measured force, `tau_cmd`, `F_brake_cmd`: those of the last sample; `enable` from the
+/// mode), spec §4–§5, §8.3.
 pub fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs {
     let (fx, fy) = force_on_trailer(p, u);
     let phi = wrap_angle(u.psi_car - u.psi_trailer);

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Car" guid="{957cc469-7ece-5e48-ad47-3d634719a5d5}" description="Small car towing the trailer: linear bicycle model (3 DOF + pose) with a limited driver/powertrain speed loop and the hitch force at its ball (spec §1)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Car" guid="{57217468-2236-5725-9307-1f1f19e337f4}" description="Small car towing the trailer: linear bicycle model (3 DOF + pose) with a limited driver/powertrain speed loop and the hitch force at its ball (spec §1)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="car" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -206,23 +206,23 @@
       <Unknown index="13" dependencies=""/>
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies="2"/>
-      <Unknown index="17" dependencies="2 3 4"/>
+      <Unknown index="16" dependencies="2 3 4" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="17" dependencies="2 3 4" dependenciesKind="dependent dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
+      <Unknown index="5" dependencies="36" dependenciesKind="dependent"/>
+      <Unknown index="6" dependencies="37" dependenciesKind="dependent"/>
+      <Unknown index="7" dependencies="38" dependenciesKind="dependent"/>
+      <Unknown index="8" dependencies="39" dependenciesKind="dependent"/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies="24 36 38" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="12" dependencies="24 37 38" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="13" dependencies="38 39" dependenciesKind="dependent dependent"/>
+      <Unknown index="14" dependencies="38 39" dependenciesKind="dependent dependent"/>
+      <Unknown index="15" dependencies="39" dependenciesKind="dependent"/>
+      <Unknown index="16" dependencies="2 3 4 18 25 26 27 28 29 30 31 34 35 38 39" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="2 3 4 18 25 26 27 28 29 30 31 34 35 38 39" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

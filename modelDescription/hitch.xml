@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.HitchController" guid="{c37bd012-b555-5015-9475-2d3add309bb1}" description="Load-sensing hitch (2-D spring-damper, load cell) and the trailer's force controller (off, P, PI, PID, PI + road-load feed-forward) asking the drive for a wheel torque (spec §4)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.HitchController" guid="{cf5b47a8-16c1-5acc-acb5-5d4c1c4354b9}" description="Load-sensing hitch (2-D spring-damper, load cell) and the trailer's force controller (off, P, PI, PID, PI + road-load feed-forward) asking the drive for a wheel torque (spec §4)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="hitch" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -223,30 +223,30 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="16" dependencies="1 3 5 7"/>
-      <Unknown index="17" dependencies="2 4 6 8"/>
-      <Unknown index="18" dependencies="1 3 5 7"/>
-      <Unknown index="19" dependencies="2 4 6 8"/>
-      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 10"/>
+      <Unknown index="16" dependencies="1 3 5 7" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="2 4 6 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="1 3 5 7" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="19" dependencies="2 4 6 8" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 10" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
       <Unknown index="21" dependencies=""/>
-      <Unknown index="22" dependencies="9 10"/>
-      <Unknown index="23" dependencies="9 10"/>
+      <Unknown index="22" dependencies="9 10" dependenciesKind="dependent dependent"/>
+      <Unknown index="23" dependencies="9 10" dependenciesKind="dependent dependent"/>
       <Unknown index="24" dependencies=""/>
       <Unknown index="44" dependencies=""/>
       <Unknown index="48" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="44"/>
-      <Unknown index="48"/>
+      <Unknown index="16" dependencies="1 3 5 7 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="2 4 6 8 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="1 3 5 7 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="19" dependencies="2 4 6 8 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 10 25 26" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="21" dependencies="29 36" dependenciesKind="dependent dependent"/>
+      <Unknown index="22" dependencies="9 10" dependenciesKind="dependent dependent"/>
+      <Unknown index="23" dependencies="9 10" dependenciesKind="dependent dependent"/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="44" dependencies=""/>
+      <Unknown index="48" dependencies="46" dependenciesKind="dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.DriveMotor" guid="{07039764-8146-5923-8eb2-fa0648498c18}" description="DC drive motor of the powered trailer: current-controlled two-quadrant chopper, reduction gear to the trailer's front wheel, battery energy and SOC (spec §3)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.DriveMotor" guid="{18e205ee-36b9-5b05-b0f1-703a98381eb1}" description="DC drive motor of the powered trailer: current-controlled two-quadrant chopper, reduction gear to the trailer's front wheel, battery energy and SOC (spec §3)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="motor" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -152,30 +152,30 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies="2 28"/>
-      <Unknown index="4" dependencies="2 28"/>
-      <Unknown index="5" dependencies="2 28"/>
+      <Unknown index="3" dependencies="2 28" dependenciesKind="dependent dependent"/>
+      <Unknown index="4" dependencies="2 28" dependenciesKind="dependent dependent"/>
+      <Unknown index="5" dependencies="2 28" dependenciesKind="dependent dependent"/>
       <Unknown index="6" dependencies=""/>
       <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies="2 28"/>
+      <Unknown index="8" dependencies="2 28" dependenciesKind="dependent dependent"/>
       <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies="2 28"/>
-      <Unknown index="11" dependencies="2 28"/>
+      <Unknown index="10" dependencies="2 28" dependenciesKind="dependent dependent"/>
+      <Unknown index="11" dependencies="2 28" dependenciesKind="dependent dependent"/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3"/>
-      <Unknown index="4"/>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
+      <Unknown index="3" dependencies="2 14 17 18 19 20 22 24 26 27 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="4" dependencies="2 14 15 17 18 19 20 21 22 24 26 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="5" dependencies="2 14 15 17 18 19 20 21 22 24 26 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="27" dependenciesKind="dependent"/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies="2 14 17 19 24 26 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies="2 14 17 18 19 22 24 26 27 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="2 14 17 18 19 20 22 24 26 27 28 29" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies="26" dependenciesKind="dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Trailer" guid="{ab53d624-7531-56ca-bf3c-58ab50d7cb3f}" description="Three-wheel trailer with a single steered and driven front wheel (3 DOF + pose): load transfer onto the drive wheel, traction limit, drawbar steering, rotating drive inertia (spec §2)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PoweredTrailer.Trailer" guid="{2f03ae9d-055a-5ec2-8d36-d8255e92f336}" description="Three-wheel trailer with a single steered and driven front wheel (3 DOF + pose): load transfer onto the drive wheel, traction limit, drawbar steering, rotating drive inertia (spec §2)" generationTool="powered-trailer 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="trailer" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -209,30 +209,30 @@
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
       <Unknown index="14" dependencies=""/>
-      <Unknown index="15" dependencies="4"/>
-      <Unknown index="16" dependencies="1"/>
-      <Unknown index="17" dependencies="1"/>
+      <Unknown index="15" dependencies="4" dependenciesKind="dependent"/>
+      <Unknown index="16" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="17" dependencies="1" dependenciesKind="dependent"/>
       <Unknown index="18" dependencies=""/>
-      <Unknown index="19" dependencies="1 2 3 4 42"/>
-      <Unknown index="44" dependencies="1 2 3 4 42"/>
+      <Unknown index="19" dependencies="1 2 3 4 42" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="44" dependencies="1 2 3 4 42" dependenciesKind="dependent dependent dependent dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="44"/>
+      <Unknown index="5" dependencies="37" dependenciesKind="dependent"/>
+      <Unknown index="6" dependencies="38" dependenciesKind="dependent"/>
+      <Unknown index="7" dependencies="39" dependenciesKind="dependent"/>
+      <Unknown index="8" dependencies="40" dependenciesKind="dependent"/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies="22 24 37 39" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="22 24 38 39" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="39 40" dependenciesKind="dependent dependent"/>
+      <Unknown index="14" dependencies="39 40" dependenciesKind="dependent dependent"/>
+      <Unknown index="15" dependencies="4 26 40" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="16" dependencies="1 20 22 23 25 26 29 30 36 40" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="1 20 22 23 25 26 29 30 36 40" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="20 22 23 25 29 30 36 40" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="19" dependencies="1 2 3 4 20 22 23 25 26 27 29 30 31 32 33 34 35 36 39 40 42 43" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="44" dependencies="1 2 3 4 20 22 23 25 26 27 29 30 31 32 33 34 35 36 39 40 42 43" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

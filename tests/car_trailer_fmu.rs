@@ -865,14 +865,10 @@ fn car_feed_through_is_what_model_structure_declares() {
             deps["ax"]
         );
     }
-    feed_through_matches_model_structure(
-        &fmu,
-        &[("v0", 15.0), ("psi0", 0.3)],
-        &CAR_INPUTS,
-        &[0.02, 15.2, -250.0, 60.0],
-        &[0.01, 0.1, 40.0, 30.0],
-        |_| true,
-    );
+    // Which outputs move with which input, exactly: `car_outputs_are_exact` in
+    // tests/model_structure.rs, at this operating point (cruise) and at the others it needs —
+    // F_trac follows the hitch force only while the brake holds or creeps (spec §8.2), so no
+    // single point shows all of the car's feed-through.
 }
 
 // ------------------------------------------------------------------ both: parameter refusal

@@ -24,8 +24,9 @@
 /// default (their start value), outputs none. Options, any of, in any order: `min`, `max`
 /// (inclusive bounds, as FMI's: refused outside, by the FMU and by `check_declared`, so the two
 /// cannot disagree), `display` (the unit shown), `plausible: (lo, hi)` (warned outside),
-/// `depends: ["input", …]` (an output's direct feed-through). Integers and Booleans have the
-/// unit "".
+/// `depends: ["input", …]` (an output's direct feed-through), `init: ["param", …]` (the
+/// parameters an output depends on in Initialization Mode; there its dependencies are these
+/// and its `depends`). Integers and Booleans have the unit "".
 #[macro_export]
 macro_rules! declare {
     (
@@ -215,6 +216,9 @@ macro_rules! __decl_opt {
         Some($v)
     };
     (depends $v:expr) => {
+        &$v
+    };
+    (init $v:expr) => {
         &$v
     };
 }

@@ -45,8 +45,9 @@ impl Kind {
     }
 }
 
-/// What an output depends on directly (direct feed-through): the names of the inputs it
-/// follows within a step; empty means a function of the state only.
+/// Names of the variables an output depends on: its direct feed-through (inputs it follows
+/// at a communication point, empty: a function of the state only) or, for `init`, the
+/// parameters it follows in Initialization Mode.
 pub type Dependencies = &'static [&'static str];
 
 /// Metadata shared by every variable type.
@@ -57,7 +58,11 @@ pub struct Meta {
     pub name: &'static str,
     pub kind: Kind,
     pub description: &'static str,
+    /// Direct feed-through: the inputs the output follows at a communication point.
     pub depends_on: Dependencies,
+    /// The parameters the output follows in Initialization Mode (with `depends_on`, its
+    /// dependencies there: the initial state is a function of the parameters alone).
+    pub init_depends_on: Dependencies,
 }
 
 /// The optional part of a declaration, `{ key: value, … }` in [`declare!`](crate::declare).
@@ -72,6 +77,7 @@ pub struct Opts<T> {
     /// The range a sensible run stays in; outside it a user is warned, not refused.
     pub plausible: Option<(T, T)>,
     pub depends: Dependencies,
+    pub init: Dependencies,
 }
 
 impl<T> Opts<T> {
@@ -81,6 +87,7 @@ impl<T> Opts<T> {
         display: None,
         plausible: None,
         depends: &[],
+        init: &[],
     };
 }
 
@@ -124,6 +131,7 @@ impl<H, T: Value> Var<H, T> {
                 kind,
                 description,
                 depends_on: o.depends,
+                init_depends_on: o.init,
             },
             unit,
             display_unit: o.display,

@@ -269,8 +269,26 @@ struct Unknowns {
 struct Unknown {
     #[serde(rename = "@index")]
     index: usize,
-    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
-    dependencies: Option<String>,
+    #[serde(rename = "@dependencies")]
+    dependencies: String,
+    #[serde(rename = "@dependenciesKind", skip_serializing_if = "String::is_empty")]
+    dependencies_kind: String,
+}
+
+impl Unknown {
+    /// The unknown at ScalarVariable index `index` depending on the indices `deps`, in
+    /// increasing order (FMI 2.0 §2.2.8), each of dependenciesKind "dependent": no
+    /// particular structure claimed, which is true of every dependency.
+    fn new(index: usize, mut deps: Vec<usize>) -> Self {
+        deps.sort_unstable();
+        let words =
+            |f: fn(usize) -> String| deps.iter().map(|&d| f(d)).collect::<Vec<_>>().join(" ");
+        Unknown {
+            index,
+            dependencies: words(|d| d.to_string()),
+            dependencies_kind: words(|_| "dependent".to_string()),
+        }
+    }
 }
 
 /// Builds the description. `guid` is a placeholder while the GUID itself is computed.
@@ -408,9 +426,14 @@ fn build<M: Model>(guid: String) -> Fmi2ModelDescription {
     }
 }
 
-/// Outputs with their true direct feed-through, and the initial unknowns (every output:
-/// all are initial="calculated"; no `dependencies` there, i.e. they may depend on every
-/// parameter and input, which is the truth at initialisation).
+/// `<ModelStructure>` from the declarations (contract §7.6). Outputs: each output with the
+/// inputs it feeds through directly at a communication point (its `depends`); a co-simulation
+/// FMU exposes no states, so that is all a master can be told. InitialUnknowns (every output:
+/// all are initial="calculated"): by FMI 2.0 §2.2.8 the Knowns there are the inputs and the
+/// initial="exact" variables (our parameters); the initial state is a function of the
+/// parameters alone, so an output depends on its `depends` inputs and its `init` parameters.
+/// Both lists are exact: `tests/model_structure.rs` perturbs every Known and sees exactly
+/// the declared unknowns move.
 fn model_structure<M>(table: &Table<M>) -> ModelStructure {
     let outputs: Vec<(usize, &Meta)> = table
         .metas()
@@ -418,35 +441,22 @@ fn model_structure<M>(table: &Table<M>) -> ModelStructure {
         .filter(|(_, m)| m.kind.is_output())
         .map(|(i, m)| (i + 1, m))
         .collect();
-    let index = |name: &str| table.index_of(name).expect("checked by Table::check");
+    let index = |name: &&str| table.index_of(name).expect("checked by Table::check");
+    let unknowns = |initial: bool| Unknowns {
+        unknowns: outputs
+            .iter()
+            .map(|&(i, m)| {
+                let mut deps: Vec<usize> = m.depends_on.iter().map(index).collect();
+                if initial {
+                    deps.extend(m.init_depends_on.iter().map(index));
+                }
+                Unknown::new(i, deps)
+            })
+            .collect(),
+    };
     ModelStructure {
-        outputs: Unknowns {
-            unknowns: outputs
-                .iter()
-                .map(|&(i, m)| {
-                    let mut deps: Vec<usize> = m.depends_on.iter().map(|d| index(d)).collect();
-                    deps.sort_unstable();
-                    Unknown {
-                        index: i,
-                        dependencies: Some(
-                            deps.iter()
-                                .map(|d| d.to_string())
-                                .collect::<Vec<_>>()
-                                .join(" "),
-                        ),
-                    }
-                })
-                .collect(),
-        },
-        initial_unknowns: Unknowns {
-            unknowns: outputs
-                .iter()
-                .map(|&(index, _)| Unknown {
-                    index,
-                    dependencies: None,
-                })
-                .collect(),
-        },
+        outputs: unknowns(false),
+        initial_unknowns: unknowns(true),
     }
 }
 

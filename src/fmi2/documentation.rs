@@ -78,11 +78,17 @@ fn escape(s: &str) -> String {
 }
 
 fn row(out: &mut String, m: &Meta, real: bool, unit: &str, start: String, range: String) {
+    // <Outputs> and <InitialUnknowns> of the description, in words (contract §7.6)
     let deps = if m.kind.is_output() {
-        if m.depends_on.is_empty() {
+        let direct = if m.depends_on.is_empty() {
             "state only".to_string()
         } else {
             m.depends_on.join(", ")
+        };
+        if m.init_depends_on.is_empty() {
+            direct
+        } else {
+            format!("{direct}; initially also {}", m.init_depends_on.join(", "))
         }
     } else {
         String::new()

@@ -254,22 +254,38 @@ impl<M> Table<M> {
             if m.description.is_empty() {
                 return Err(format!("variable {} has no description", m.name));
             }
-            if !m.depends_on.is_empty() && !m.kind.is_output() {
+            let declares = !(m.depends_on.is_empty() && m.init_depends_on.is_empty());
+            if declares && !m.kind.is_output() {
                 return Err(format!(
                     "{} declares dependencies but is not an output",
                     m.name
                 ));
             }
-            for dep in m.depends_on {
-                match metas.iter().find(|o| o.name == *dep) {
-                    Some(o) if o.kind == Kind::Input => {}
-                    Some(_) => {
-                        return Err(format!(
-                            "{} depends on {dep}, which is not an input",
-                            m.name
-                        ))
+            // `depends` names inputs (feed-through), `init` parameters (FMI 2.0 §2.2.8: the
+            // Knowns of Initialization Mode are the inputs and the initial="exact" variables)
+            let lists = [
+                (m.depends_on, Kind::Input),
+                (m.init_depends_on, Kind::Parameter),
+            ];
+            for (list, want) in lists {
+                for (j, dep) in list.iter().enumerate() {
+                    if list[..j].contains(dep) {
+                        return Err(format!("{} lists {dep} twice", m.name));
                     }
-                    None => return Err(format!("{} depends on unknown variable {dep}", m.name)),
+                    match metas.iter().find(|o| o.name == *dep) {
+                        Some(o) if o.kind == want => {}
+                        Some(_) => {
+                            return Err(format!(
+                                "{} depends on {dep}, which is not a{} {}",
+                                m.name,
+                                if want == Kind::Input { "n" } else { "" },
+                                want.causality()
+                            ))
+                        }
+                        None => {
+                            return Err(format!("{} depends on unknown variable {dep}", m.name))
+                        }
+                    }
                 }
             }
         }

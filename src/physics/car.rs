@@ -29,19 +29,19 @@ crate::declare! {
     input v_ref: real = 0.0, "v_ref", "m/s", "Speed demand to the driver" { display: "km/h", plausible: (0.0, 45.0) };
     input f_hitch_x: real = 0.0, "F_hitch_x", "N", "Hitch force on the car at its ball, ground X";
     input f_hitch_y: real = 0.0, "F_hitch_y", "N", "Hitch force on the car at its ball, ground Y";
-    output x: real, "x", "m", "CG position, ground X";
-    output y: real, "y", "m", "CG position, ground Y";
-    output psi: real, "psi", "rad", "Heading (yaw angle)";
-    output vx: real, "vx", "m/s", "Body-frame longitudinal speed u" { display: "km/h" };
+    output x: real, "x", "m", "CG position, ground X" { init: ["x0"] };
+    output y: real, "y", "m", "CG position, ground Y" { init: ["y0"] };
+    output psi: real, "psi", "rad", "Heading (yaw angle)" { init: ["psi0"] };
+    output vx: real, "vx", "m/s", "Body-frame longitudinal speed u" { display: "km/h", init: ["v0"] };
     output vy: real, "vy", "m/s", "Body-frame lateral speed v" { display: "km/h" };
     output r: real, "r", "rad/s", "Yaw rate" { display: "deg/s" };
-    output hitch_x: real, "hitch_x", "m", "Hitch ball position, ground X";
-    output hitch_y: real, "hitch_y", "m", "Hitch ball position, ground Y";
-    output hitch_vx: real, "hitch_vx", "m/s", "Hitch ball velocity, ground X" { display: "km/h" };
-    output hitch_vy: real, "hitch_vy", "m/s", "Hitch ball velocity, ground Y" { display: "km/h" };
-    output speed: real, "speed", "m/s", "Speed over ground sqrt(u^2 + v^2)" { display: "km/h" };
-    output f_trac: real, "F_trac", "N", "Traction (or braking) force of the driver/powertrain" { depends: ["v_ref"] };
-    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["v_ref", "F_hitch_x", "F_hitch_y"] };
+    output hitch_x: real, "hitch_x", "m", "Hitch ball position, ground X" { init: ["x0", "psi0", "c_h"] };
+    output hitch_y: real, "hitch_y", "m", "Hitch ball position, ground Y" { init: ["y0", "psi0", "c_h"] };
+    output hitch_vx: real, "hitch_vx", "m/s", "Hitch ball velocity, ground X" { display: "km/h", init: ["psi0", "v0"] };
+    output hitch_vy: real, "hitch_vy", "m/s", "Hitch ball velocity, ground Y" { display: "km/h", init: ["psi0", "v0"] };
+    output speed: real, "speed", "m/s", "Speed over ground sqrt(u^2 + v^2)" { display: "km/h", init: ["v0"] };
+    output f_trac: real, "F_trac", "N", "Traction (or braking) force of the driver/powertrain" { depends: ["v_ref", "F_hitch_x", "F_hitch_y"], init: ["m", "Crr", "CdA", "rho", "kp_drv", "F_trac_max", "P_max", "F_brake_max", "grade", "F_trac0", "psi0", "v0"] };
+    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["v_ref", "F_hitch_x", "F_hitch_y"], init: ["m", "Crr", "CdA", "rho", "kp_drv", "F_trac_max", "P_max", "F_brake_max", "grade", "F_trac0", "psi0", "v0"] };
     param m: real = 1200.0, "m", "kg", "Mass" { min: 1.0, plausible: (500.0, 3000.0) };
     param iz: real = 1800.0, "Iz", "kg.m2", "Yaw moment of inertia" { min: 1.0, plausible: (300.0, 6000.0) };
     param a1: real = 1.0, "a1", "m", "CG to front axle" { min: 0.0, plausible: (0.5, 2.5) };
@@ -506,8 +506,10 @@ pub fn derivative(p: &CarParams, x: &CarState, u: &CarInputs) -> CarState {
 /// ax = u̇ of the right-hand side.
 ///
 /// Direct feed-through (for ModelStructure): `ax` depends on `F_hitch_x`, `F_hitch_y` and
-/// `v_ref` (through F_trac) — not on `delta`, which the linear bicycle's u̇ does not contain
-/// (declaring it is harmless); `F_trac` depends on `v_ref`. All else is a function of state.
+/// `v_ref` (through F_trac) — not on `delta`, which the linear bicycle's u̇ does not contain;
+/// `F_trac` depends on `v_ref`, and on the hitch force while the brake holds the car or
+/// creeps below its demand (spec §8.2: it cancels every other force). All else is a function
+/// of state.
 pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
     let k = Held::new(p, u);
     let (d, f_trac) = rhs(p, &k, &k.frame(x.psi), &x.to_vector(), None);

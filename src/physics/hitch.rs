@@ -68,12 +68,12 @@ crate::declare! {
     input tau_regen_available: real = 0.0, "tau_regen_available", "N.m", "Drive's largest braking wheel torque now (magnitude)" { min: 0.0 };
     input f_drive_max: real = 0.0, "F_drive_max", "N", "Trailer tyre's traction limit when driving" { min: 0.0 };
     input f_ref: real = 0.0, "F_ref", "N", "Hitch-force set point (the paper: 0)";
-    output f_car_x: real, "F_car_x", "N", "Hitch force on the car, ground X" { depends: ["car_hitch_x", "car_hitch_vx", "tongue_x", "tongue_vx"] };
-    output f_car_y: real, "F_car_y", "N", "Hitch force on the car, ground Y" { depends: ["car_hitch_y", "car_hitch_vy", "tongue_y", "tongue_vy"] };
-    output f_trailer_x: real, "F_trailer_x", "N", "Hitch force on the trailer, ground X" { depends: ["car_hitch_x", "car_hitch_vx", "tongue_x", "tongue_vx"] };
-    output f_trailer_y: real, "F_trailer_y", "N", "Hitch force on the trailer, ground Y" { depends: ["car_hitch_y", "car_hitch_vy", "tongue_y", "tongue_vy"] };
-    output f_axial: real, "F_axial", "N", "True axial hitch force along the trailer, positive when the car pulls" { depends: ["car_hitch_x", "car_hitch_y", "car_hitch_vx", "car_hitch_vy", "tongue_x", "tongue_y", "tongue_vx", "tongue_vy", "psi_trailer"] };
-    output f_load_cell: real, "F_load_cell", "N", "Measured axial force: lagged, with bias and noise";
+    output f_car_x: real, "F_car_x", "N", "Hitch force on the car, ground X" { depends: ["car_hitch_x", "car_hitch_vx", "tongue_x", "tongue_vx"], init: ["k", "c"] };
+    output f_car_y: real, "F_car_y", "N", "Hitch force on the car, ground Y" { depends: ["car_hitch_y", "car_hitch_vy", "tongue_y", "tongue_vy"], init: ["k", "c"] };
+    output f_trailer_x: real, "F_trailer_x", "N", "Hitch force on the trailer, ground X" { depends: ["car_hitch_x", "car_hitch_vx", "tongue_x", "tongue_vx"], init: ["k", "c"] };
+    output f_trailer_y: real, "F_trailer_y", "N", "Hitch force on the trailer, ground Y" { depends: ["car_hitch_y", "car_hitch_vy", "tongue_y", "tongue_vy"], init: ["k", "c"] };
+    output f_axial: real, "F_axial", "N", "True axial hitch force along the trailer, positive when the car pulls" { depends: ["car_hitch_x", "car_hitch_y", "car_hitch_vx", "car_hitch_vy", "tongue_x", "tongue_y", "tongue_vx", "tongue_vy", "psi_trailer"], init: ["k", "c"] };
+    output f_load_cell: real, "F_load_cell", "N", "Measured axial force: lagged, with bias and noise" { init: ["bias", "F_lc0"] };
     output phi: real, "phi", "rad", "Articulation (hitch) angle psi_car - psi_trailer, wrapped into (-pi, pi]" { depends: ["psi_car", "psi_trailer"] };
     output delta_t: real, "delta_t", "rad", "Steering angle of the trailer's front wheel (= phi)" { depends: ["psi_car", "psi_trailer"] };
     discrete_output tau_cmd: real, "tau_cmd", "N.m", "Wheel-torque demand to the drive (last controller sample)";
@@ -98,7 +98,7 @@ crate::declare! {
     param ff_rho: real = 1.2, "ff_rho", "kg/m3", "Air density of the feed-forward model" { min: 0.0, plausible: (0.9, 1.4) };
     param mode: integer = 4, "mode", "", "Controller: 0 off (towed), 1 P, 2 PI, 3 PID, 4 PI + feed-forward" { min: 0, max: 4 };
     param seed: integer = 1, "seed", "", "Seed of the load-cell noise";
-    discrete_output enable: boolean, "enable", "", "Clutch command to the drive (false in mode 0)";
+    discrete_output enable: boolean, "enable", "", "Clutch command to the drive (false in mode 0)" { init: ["mode"] };
     discrete_output f_brake_cmd: real, "F_brake_cmd", "N", "Service-brake demand to the trailer: the braking the drive cannot regenerate (last controller sample, spec §8.3)";
     param f_brake_max: real = 6000.0, "F_brake_max", "N", "The trailer's largest service-brake force (linked to the trailer's, spec §8.3)" { min: 0.0, plausible: (0.0, 20_000.0) };
     param brake: boolean = false, "brake", "", "Command the trailer's service brake with the braking the drive cannot regenerate (spec §8.3; default off: the paper's trailer has no brake)";

@@ -45,17 +45,17 @@ crate::declare! {
 
     input tau_cmd: real = 0.0, "tau_cmd", "N.m", "Wheel-torque demand from the controller";
     input omega_wheel: real = 0.0, "omega_wheel", "rad/s", "Angular speed of the driven wheel" { display: "rpm" };
-    output tau_wheel: real, "tau_wheel", "N.m", "Torque the drive applies to the wheel" { depends: ["omega_wheel", "enable"] };
-    output tau_available: real, "tau_available", "N.m", "Largest driving wheel torque available now (current, power, voltage limits)" { depends: ["omega_wheel", "enable"] };
-    output tau_regen_available: real, "tau_regen_available", "N.m", "Largest braking (regenerating) wheel torque available now, as a magnitude" { depends: ["omega_wheel", "enable"] };
-    output i: real, "i", "A", "Armature current at the end of the last step";
+    output tau_wheel: real, "tau_wheel", "N.m", "Torque the drive applies to the wheel" { depends: ["omega_wheel", "enable"], init: ["K", "B", "N", "eta", "P_max", "V_bat", "omega_declutch", "soc0", "soc_limits_drive", "i0"] };
+    output tau_available: real, "tau_available", "N.m", "Largest driving wheel torque available now (current, power, voltage limits)" { depends: ["omega_wheel", "enable"], init: ["V_bat", "R", "K", "B", "N", "eta", "I_max", "P_max", "omega_declutch", "soc0", "soc_limits_drive"] };
+    output tau_regen_available: real, "tau_regen_available", "N.m", "Largest braking (regenerating) wheel torque available now, as a magnitude" { depends: ["omega_wheel", "enable"], init: ["V_bat", "R", "K", "B", "N", "eta", "I_max", "P_max", "omega_declutch", "soc0", "soc_limits_drive"] };
+    output i: real, "i", "A", "Armature current at the end of the last step" { init: ["i0"] };
     output u_a: real, "u_a", "V", "Armature voltage set by the chopper";
-    output omega_motor: real, "omega_motor", "rad/s", "Motor shaft speed N·omega_wheel (0 while declutched)" { display: "rpm", depends: ["omega_wheel", "enable"] };
+    output omega_motor: real, "omega_motor", "rad/s", "Motor shaft speed N·omega_wheel (0 while declutched)" { display: "rpm", depends: ["omega_wheel", "enable"], init: ["V_bat", "K", "N", "omega_declutch", "soc0", "soc_limits_drive"] };
     output p_elec: real, "P_elec", "W", "Electrical power drawn from the battery u_a·i" { display: "kW" };
-    output p_mech: real, "P_mech", "W", "Mechanical power at the motor shaft tau_m·omega_m" { display: "kW", depends: ["omega_wheel", "enable"] };
-    output p_wheel: real, "P_wheel", "W", "Power delivered to the wheel tau_wheel·omega_wheel" { display: "kW", depends: ["omega_wheel", "enable"] };
+    output p_mech: real, "P_mech", "W", "Mechanical power at the motor shaft tau_m·omega_m" { display: "kW", depends: ["omega_wheel", "enable"], init: ["V_bat", "K", "B", "N", "P_max", "omega_declutch", "soc0", "soc_limits_drive", "i0"] };
+    output p_wheel: real, "P_wheel", "W", "Power delivered to the wheel tau_wheel·omega_wheel" { display: "kW", depends: ["omega_wheel", "enable"], init: ["V_bat", "K", "B", "N", "eta", "P_max", "omega_declutch", "soc0", "soc_limits_drive", "i0"] };
     output e_elec: real, "E_elec", "J", "Electrical energy drawn since the start" { display: "kWh" };
-    output soc: real, "soc", "1", "Battery state of charge";
+    output soc: real, "soc", "1", "Battery state of charge" { init: ["soc0"] };
     param v_bat: real = 400.0, "V_bat", "V", "Battery (chopper supply) voltage" { min: 1.0, plausible: (12.0, 1000.0) };
     param r: real = 0.05, "R", "Ohm", "Armature resistance" { min: 1e-4, plausible: (0.005, 1.0) };
     param l: real = 1.0e-3, "L", "H", "Armature inductance" { min: 1e-6, plausible: (1e-5, 0.1) };

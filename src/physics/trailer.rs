@@ -29,21 +29,21 @@ crate::declare! {
     input f_hitch_x: real = 0.0, "F_hitch_x", "N", "Hitch force on the trailer at its coupler, ground X";
     input f_hitch_y: real = 0.0, "F_hitch_y", "N", "Hitch force on the trailer at its coupler, ground Y";
     input delta_t: real = 0.0, "delta_t", "rad", "Front-wheel angle relative to the trailer body (set by the drawbar)" { plausible: (-1.0, 1.0) };
-    output x: real, "x", "m", "CG position, ground X";
-    output y: real, "y", "m", "CG position, ground Y";
-    output psi: real, "psi", "rad", "Heading (yaw angle)";
-    output vx: real, "vx", "m/s", "Body-frame longitudinal speed u" { display: "km/h" };
+    output x: real, "x", "m", "CG position, ground X" { init: ["x0"] };
+    output y: real, "y", "m", "CG position, ground Y" { init: ["y0"] };
+    output psi: real, "psi", "rad", "Heading (yaw angle)" { init: ["psi0"] };
+    output vx: real, "vx", "m/s", "Body-frame longitudinal speed u" { display: "km/h", init: ["v0"] };
     output vy: real, "vy", "m/s", "Body-frame lateral speed v" { display: "km/h" };
     output r: real, "r", "rad/s", "Yaw rate" { display: "deg/s" };
-    output tongue_x: real, "tongue_x", "m", "Coupler position, ground X";
-    output tongue_y: real, "tongue_y", "m", "Coupler position, ground Y";
-    output tongue_vx: real, "tongue_vx", "m/s", "Coupler velocity, ground X" { display: "km/h" };
-    output tongue_vy: real, "tongue_vy", "m/s", "Coupler velocity, ground Y" { display: "km/h" };
-    output omega_wheel: real, "omega_wheel", "rad/s", "Drive-wheel angular speed (rolling without slip)" { display: "rpm", depends: ["delta_t"] };
-    output f_drive: real, "F_drive", "N", "Drive force along the wheel after the traction limit" { depends: ["tau_wheel"] };
-    output w_front: real, "W_front", "N", "Normal load on the drive wheel" { depends: ["tau_wheel"] };
-    output f_drive_max: real, "F_drive_max", "N", "Traction limit of the drive wheel when driving";
-    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"] };
+    output tongue_x: real, "tongue_x", "m", "Coupler position, ground X" { init: ["a", "f", "x0", "psi0"] };
+    output tongue_y: real, "tongue_y", "m", "Coupler position, ground Y" { init: ["a", "f", "y0", "psi0"] };
+    output tongue_vx: real, "tongue_vx", "m/s", "Coupler velocity, ground X" { display: "km/h", init: ["psi0", "v0"] };
+    output tongue_vy: real, "tongue_vy", "m/s", "Coupler velocity, ground Y" { display: "km/h", init: ["psi0", "v0"] };
+    output omega_wheel: real, "omega_wheel", "rad/s", "Drive-wheel angular speed (rolling without slip)" { display: "rpm", depends: ["delta_t"], init: ["r_w", "v0"] };
+    output f_drive: real, "F_drive", "N", "Drive force along the wheel after the traction limit" { depends: ["tau_wheel"], init: ["m", "a", "b", "h", "r_w", "mu", "Crr", "grade", "v0"] };
+    output w_front: real, "W_front", "N", "Normal load on the drive wheel" { depends: ["tau_wheel"], init: ["m", "a", "b", "h", "r_w", "mu", "Crr", "grade", "v0"] };
+    output f_drive_max: real, "F_drive_max", "N", "Traction limit of the drive wheel when driving" { init: ["m", "a", "b", "h", "mu", "Crr", "grade", "v0"] };
+    output ax: real, "ax", "m/s2", "Body-frame longitudinal acceleration du/dt" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"], init: ["m", "a", "b", "h", "r_w", "C_f", "mu", "Crr", "Cd", "A", "rho", "J_drive", "u_min", "grade", "F_brake_max", "psi0", "v0"] };
     param m: real = 1500.0, "m", "kg", "Mass (paper: loaded 1500, unloaded 1000)" { min: 1.0, plausible: (100.0, 3000.0) };
     param iz: real = 1580.0, "Iz", "kg.m2", "Yaw moment of inertia" { min: 1.0, plausible: (100.0, 6000.0) };
     retired real "l";
@@ -70,7 +70,7 @@ crate::declare! {
     param h_int: real = H_INT_DEFAULT, "h_int", "s", "Internal RK4 step (the communication step is split into equal sub-steps of at most h_int)" { min: 1e-6, max: 0.01, plausible: (1e-5, 2e-3) };
     input f_brake_cmd: real = 0.0, "F_brake_cmd", "N", "Service-brake demand (from the hitch controller, spec §8.3; negative counts as 0)";
     param f_brake_max: real = 6000.0, "F_brake_max", "N", "Largest service-brake force on the rear wheels (spec §8.3)" { min: 0.0, plausible: (0.0, 20_000.0) };
-    output f_brake: real, "F_brake", "N", "Service-brake force on the trailer along its x axis (opposes motion, holds at rest)" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"] };
+    output f_brake: real, "F_brake", "N", "Service-brake force on the trailer along its x axis (opposes motion, holds at rest)" { depends: ["tau_wheel", "F_hitch_x", "F_hitch_y", "delta_t", "F_brake_cmd"], init: ["m", "a", "b", "h", "r_w", "C_f", "mu", "Crr", "Cd", "A", "rho", "J_drive", "u_min", "grade", "F_brake_max", "psi0", "v0"] };
 }
 
 /// Default internal RK4 step, s. The fastest trailer mode is yaw at u_min = 2 m/s:

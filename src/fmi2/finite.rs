@@ -79,153 +79,156 @@ impl Find {
     }
 }
 
-/// The scalar methods of both serializers: `$num` is what a float does.
-macro_rules! scalars {
-    ($num:ident) => {
+/// A `*_variant` opener of a compound: as the plain one, whatever the variant.
+macro_rules! variant {
+    ($name:ident => $plain:ident($($arg:expr),*)) => {
         #[inline(always)]
-        fn serialize_f64(self, v: f64) -> Result<(), Never> {
-            self.$num(v);
-            Ok(())
+        fn $name(self, _: &'static str, _: u32, _: &'static str, n: usize) -> Result<Self, Never> {
+            self.$plain($($arg,)* n)
         }
-        #[inline(always)]
-        fn serialize_f32(self, v: f32) -> Result<(), Never> {
-            self.$num(f64::from(v));
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_bool(self, _: bool) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_i8(self, _: i8) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_i16(self, _: i16) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_i32(self, _: i32) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_i64(self, _: i64) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_u8(self, _: u8) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_u16(self, _: u16) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_u32(self, _: u32) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_u64(self, _: u64) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_char(self, _: char) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_str(self, _: &str) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_bytes(self, _: &[u8]) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_none(self) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), Never> {
-            v.serialize(self)
-        }
-        #[inline(always)]
-        fn serialize_unit(self) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_unit_struct(self, _: &'static str) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_unit_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-        ) -> Result<(), Never> {
-            Ok(())
-        }
-        #[inline(always)]
-        fn serialize_newtype_struct<T: Serialize + ?Sized>(
-            self,
-            _: &'static str,
-            v: &T,
-        ) -> Result<(), Never> {
-            v.serialize(self)
-        }
-        #[inline(always)]
-        fn serialize_newtype_variant<T: Serialize + ?Sized>(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-            v: &T,
-        ) -> Result<(), Never> {
-            v.serialize(self)
-        }
-        #[inline(always)]
-        fn serialize_seq(self, _: Option<usize>) -> Result<Self, Never> {
-            self.begin();
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_tuple(self, _: usize) -> Result<Self, Never> {
-            self.begin();
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self, Never> {
-            self.begin();
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_tuple_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-            _: usize,
-        ) -> Result<Self, Never> {
-            self.begin();
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_map(self, _: Option<usize>) -> Result<Self, Never> {
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Never> {
-            Ok(self)
-        }
-        #[inline(always)]
-        fn serialize_struct_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-            _: usize,
-        ) -> Result<Self, Never> {
-            Ok(self)
+    };
+}
+
+/// A serializer over `$ty`, for both: `$num` is what a float does; the rest is skipped or
+/// visited (compounds: the serializer itself, see `compounds!`).
+macro_rules! serializer {
+    ($ty:ty, $num:ident) => {
+        impl ser::Serializer for &mut $ty {
+            type Ok = ();
+            type Error = Never;
+            type SerializeSeq = Self;
+            type SerializeTuple = Self;
+            type SerializeTupleStruct = Self;
+            type SerializeTupleVariant = Self;
+            type SerializeMap = Self;
+            type SerializeStruct = Self;
+            type SerializeStructVariant = Self;
+            #[inline(always)]
+            fn serialize_f64(self, v: f64) -> Result<(), Never> {
+                self.$num(v);
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_f32(self, v: f32) -> Result<(), Never> {
+                self.$num(f64::from(v));
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_bool(self, _: bool) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_i8(self, _: i8) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_i16(self, _: i16) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_i32(self, _: i32) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_i64(self, _: i64) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_u8(self, _: u8) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_u16(self, _: u16) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_u32(self, _: u32) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_u64(self, _: u64) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_char(self, _: char) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_str(self, _: &str) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_bytes(self, _: &[u8]) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_none(self) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), Never> {
+                v.serialize(self)
+            }
+            #[inline(always)]
+            fn serialize_unit(self) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_unit_struct(self, _: &'static str) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_unit_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+            ) -> Result<(), Never> {
+                Ok(())
+            }
+            #[inline(always)]
+            fn serialize_newtype_struct<T: Serialize + ?Sized>(
+                self,
+                _: &'static str,
+                v: &T,
+            ) -> Result<(), Never> {
+                v.serialize(self)
+            }
+            #[inline(always)]
+            fn serialize_newtype_variant<T: Serialize + ?Sized>(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                v: &T,
+            ) -> Result<(), Never> {
+                v.serialize(self)
+            }
+            #[inline(always)]
+            fn serialize_seq(self, _: Option<usize>) -> Result<Self, Never> {
+                self.begin();
+                Ok(self)
+            }
+            #[inline(always)]
+            fn serialize_tuple(self, _: usize) -> Result<Self, Never> {
+                self.begin();
+                Ok(self)
+            }
+            #[inline(always)]
+            fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self, Never> {
+                self.begin();
+                Ok(self)
+            }
+            variant!(serialize_tuple_variant => serialize_tuple());
+            #[inline(always)]
+            fn serialize_map(self, _: Option<usize>) -> Result<Self, Never> {
+                Ok(self)
+            }
+            #[inline(always)]
+            fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Never> {
+                Ok(self)
+            }
+            variant!(serialize_struct_variant => serialize_struct(""));
         }
     };
 }
@@ -241,87 +244,58 @@ impl Fold {
     fn finish(&mut self) {}
 }
 
-impl ser::Serializer for &mut Fold {
-    type Ok = ();
-    type Error = Never;
-    type SerializeSeq = Self;
-    type SerializeTuple = Self;
-    type SerializeTupleStruct = Self;
-    type SerializeTupleVariant = Self;
-    type SerializeMap = Self;
-    type SerializeStruct = Self;
-    type SerializeStructVariant = Self;
-    scalars!(fold);
-}
+serializer!(Fold, fold);
+serializer!(Find, number);
 
-impl ser::Serializer for &mut Find {
-    type Ok = ();
-    type Error = Never;
-    type SerializeSeq = Self;
-    type SerializeTuple = Self;
-    type SerializeTupleStruct = Self;
-    type SerializeTupleVariant = Self;
-    type SerializeMap = Self;
-    type SerializeStruct = Self;
-    type SerializeStructVariant = Self;
-    scalars!(number);
+/// One compound-type trait of a serializer: `$visit` (the trait's element or field method)
+/// hands each value to `$elem` (sequences: `(serializer, value)`) or `$field` (structs:
+/// `(serializer, key, value)`); a sequence's `end` closes it (`finish`).
+macro_rules! compound {
+    ($ty:ty, $trait:ident, $visit:ident, $elem:expr, seq) => {
+        impl ser::$trait for &mut $ty {
+            type Ok = ();
+            type Error = Never;
+            #[inline(always)]
+            fn $visit<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
+                ($elem)(&mut **self, v)
+            }
+            #[inline(always)]
+            fn end(self) -> Result<(), Never> {
+                self.finish();
+                Ok(())
+            }
+        }
+    };
+    ($ty:ty, $trait:ident, $field:expr, fields) => {
+        impl ser::$trait for &mut $ty {
+            type Ok = ();
+            type Error = Never;
+            #[inline(always)]
+            fn serialize_field<T: Serialize + ?Sized>(
+                &mut self,
+                key: &'static str,
+                v: &T,
+            ) -> Result<(), Never> {
+                ($field)(&mut **self, key, v)
+            }
+            #[inline(always)]
+            fn end(self) -> Result<(), Never> {
+                Ok(())
+            }
+        }
+    };
 }
 
 /// The compound-type traits: `Fold` visits elements in place; `Find` records where it is.
+/// Map keys are skipped, their values visited as elements.
 macro_rules! compounds {
     ($ty:ty, $elem:expr, $field:expr) => {
-        impl ser::SerializeSeq for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
-                ($elem)(&mut **self, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                self.finish();
-                Ok(())
-            }
-        }
-        impl ser::SerializeTuple for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
-                ($elem)(&mut **self, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                self.finish();
-                Ok(())
-            }
-        }
-        impl ser::SerializeTupleStruct for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_field<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
-                ($elem)(&mut **self, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                self.finish();
-                Ok(())
-            }
-        }
-        impl ser::SerializeTupleVariant for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_field<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
-                ($elem)(&mut **self, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                self.finish();
-                Ok(())
-            }
-        }
+        compound!($ty, SerializeSeq, serialize_element, $elem, seq);
+        compound!($ty, SerializeTuple, serialize_element, $elem, seq);
+        compound!($ty, SerializeTupleStruct, serialize_field, $elem, seq);
+        compound!($ty, SerializeTupleVariant, serialize_field, $elem, seq);
+        compound!($ty, SerializeStruct, $field, fields);
+        compound!($ty, SerializeStructVariant, $field, fields);
         impl ser::SerializeMap for &mut $ty {
             type Ok = ();
             type Error = Never;
@@ -332,38 +306,6 @@ macro_rules! compounds {
             #[inline(always)]
             fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Never> {
                 ($elem)(&mut **self, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                Ok(())
-            }
-        }
-        impl ser::SerializeStruct for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_field<T: Serialize + ?Sized>(
-                &mut self,
-                key: &'static str,
-                v: &T,
-            ) -> Result<(), Never> {
-                ($field)(&mut **self, key, v)
-            }
-            #[inline(always)]
-            fn end(self) -> Result<(), Never> {
-                Ok(())
-            }
-        }
-        impl ser::SerializeStructVariant for &mut $ty {
-            type Ok = ();
-            type Error = Never;
-            #[inline(always)]
-            fn serialize_field<T: Serialize + ?Sized>(
-                &mut self,
-                key: &'static str,
-                v: &T,
-            ) -> Result<(), Never> {
-                ($field)(&mut **self, key, v)
             }
             #[inline(always)]
             fn end(self) -> Result<(), Never> {

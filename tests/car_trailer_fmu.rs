@@ -17,7 +17,6 @@ mod common;
 
 use common::*;
 use fmi::fmi2::instance::{Common, InstanceCS};
-use fmi::fmi2::Fmi2Error;
 use fmi::traits::FmiImport;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -31,33 +30,6 @@ const V55: f64 = 24.587;
 const U_RR: f64 = 0.1;
 
 // ------------------------------------------------------------------ helpers
-
-fn status<T>(r: Result<T, Fmi2Error>) -> &'static str {
-    match r {
-        Ok(_) => "OK",
-        Err(Fmi2Error::Discard) => "Discard",
-        Err(Fmi2Error::Error) => "Error",
-        Err(Fmi2Error::Fatal) => "Fatal",
-        Err(_) => "other",
-    }
-}
-
-fn set(fmu: &Fmu, inst: &mut InstanceCS, names: &[&str], values: &[f64]) {
-    inst.set_real(&fmu.vrs(names), values)
-        .unwrap_or_else(|e| panic!("fmi2SetReal {names:?} = {values:?}: {e:?}"));
-}
-
-fn set1(fmu: &Fmu, inst: &mut InstanceCS, name: &str, value: f64) {
-    set(fmu, inst, &[name], &[value]);
-}
-
-fn out(fmu: &Fmu, inst: &mut InstanceCS, name: &str) -> f64 {
-    get1(inst, fmu.vr(name))
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
-}
 
 /// A started instance with the parameters `params` set during initialisation.
 fn started_with(fmu: &Fmu, name: &str, params: &[(&str, f64)]) -> InstanceCS {

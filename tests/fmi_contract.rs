@@ -7,21 +7,10 @@ mod common;
 
 use common::*;
 use fmi::fmi2::instance::{CoSimulation, Common};
-use fmi::fmi2::{CallbackFunctions, Fmi2Error};
+use fmi::fmi2::CallbackFunctions;
 use fmi::traits::{FmiImport, FmiInstance};
 
 const H: f64 = 1e-3;
-
-/// The status a call returned, by name (rust-fmi's error type has no PartialEq).
-fn status<T>(r: Result<T, Fmi2Error>) -> &'static str {
-    match r {
-        Ok(_) => "OK",
-        Err(Fmi2Error::Discard) => "Discard",
-        Err(Fmi2Error::Error) => "Error",
-        Err(Fmi2Error::Fatal) => "Fatal",
-        Err(_) => "other",
-    }
-}
 
 /// Every test runs on every FMU of the project.
 fn each_fmu(test: impl Fn(&Fmu)) {

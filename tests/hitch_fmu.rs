@@ -14,7 +14,6 @@ mod common;
 use common::*;
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::fmi2::schema::ScalarVariableElement;
-use fmi::fmi2::Fmi2Error;
 use fmi::traits::FmiImport;
 use std::f64::consts::TAU;
 
@@ -51,36 +50,13 @@ fn m_x() -> f64 {
 
 // ------------------------------------------------------------------ helpers
 
-fn status<T>(r: Result<T, Fmi2Error>) -> &'static str {
-    match r {
-        Ok(_) => "OK",
-        Err(Fmi2Error::Discard) => "Discard",
-        Err(Fmi2Error::Error) => "Error",
-        Err(Fmi2Error::Fatal) => "Fatal",
-        Err(_) => "other",
-    }
-}
-
 fn hitch() -> Fmu {
     load("hitch")
-}
-
-fn set(fmu: &Fmu, inst: &mut InstanceCS, names: &[&str], values: &[f64]) {
-    inst.set_real(&fmu.vrs(names), values)
-        .unwrap_or_else(|e| panic!("fmi2SetReal {names:?}: {e:?}"));
-}
-
-fn set1(fmu: &Fmu, inst: &mut InstanceCS, name: &str, value: f64) {
-    set(fmu, inst, &[name], &[value]);
 }
 
 fn set_mode(fmu: &Fmu, inst: &mut InstanceCS, mode: i32) {
     inst.set_integer(&[fmu.vr("mode")], &[mode])
         .unwrap_or_else(|e| panic!("fmi2SetInteger mode = {mode}: {e:?}"));
-}
-
-fn out(fmu: &Fmu, inst: &mut InstanceCS, name: &str) -> f64 {
-    get1(inst, fmu.vr(name))
 }
 
 fn enable(fmu: &Fmu, inst: &mut InstanceCS) -> bool {
@@ -103,10 +79,6 @@ fn start_int(fmu: &Fmu, name: &str) -> i32 {
     }
 }
 
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
-}
-
 /// All position/velocity/heading inputs at once.
 #[derive(Clone, Copy, Default)]
 struct Pose {
@@ -118,24 +90,11 @@ struct Pose {
     psi_trailer: f64,
 }
 
-const POSE_NAMES: [&str; 10] = [
-    "car_hitch_x",
-    "car_hitch_y",
-    "car_hitch_vx",
-    "car_hitch_vy",
-    "tongue_x",
-    "tongue_y",
-    "tongue_vx",
-    "tongue_vy",
-    "psi_car",
-    "psi_trailer",
-];
-
 fn set_pose(fmu: &Fmu, inst: &mut InstanceCS, p: &Pose) {
     set(
         fmu,
         inst,
-        &POSE_NAMES,
+        &HITCH_POSE,
         &[
             p.ball[0],
             p.ball[1],

@@ -9,6 +9,7 @@ use std::sync::{Mutex, OnceLock};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::ScalarVariableElement;
+use fmi::fmi2::Fmi2Error;
 use fmi::traits::FmiImport;
 
 /// `dist/` beside the workspace, or `$FMU_DIR`.
@@ -142,6 +143,37 @@ pub fn get1(inst: &mut InstanceCS, vr: u32) -> f64 {
     get(inst, &[vr])[0]
 }
 
+/// The status a call returned, by name (rust-fmi's error type has no PartialEq).
+pub fn status<T>(r: Result<T, Fmi2Error>) -> &'static str {
+    match r {
+        Ok(_) => "OK",
+        Err(Fmi2Error::Discard) => "Discard",
+        Err(Fmi2Error::Error) => "Error",
+        Err(Fmi2Error::Fatal) => "Fatal",
+        Err(_) => "other",
+    }
+}
+
+/// fmi2SetReal of `names` (panics naming them and the values if refused).
+pub fn set(fmu: &Fmu, inst: &mut InstanceCS, names: &[&str], values: &[f64]) {
+    inst.set_real(&fmu.vrs(names), values)
+        .unwrap_or_else(|e| panic!("fmi2SetReal {names:?} = {values:?}: {e:?}"));
+}
+
+pub fn set1(fmu: &Fmu, inst: &mut InstanceCS, name: &str, value: f64) {
+    set(fmu, inst, &[name], &[value]);
+}
+
+/// The output (or any Real) `name`, read by fmi2GetReal.
+pub fn out(fmu: &Fmu, inst: &mut InstanceCS, name: &str) -> f64 {
+    get1(inst, fmu.vr(name))
+}
+
+/// |a − b| / |b|.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
 pub fn step(inst: &mut InstanceCS, t: f64, h: f64) {
     inst.do_step(t, h, true)
         .unwrap_or_else(|e| panic!("fmi2DoStep at t = {t}, h = {h}: {e:?}"));
@@ -247,22 +279,13 @@ pub fn stimulate(fmu: &Fmu, inst: &mut InstanceCS, t: f64) {
             // The car pulls the trailer at 10 m/s through a stretch that wobbles, the car
             // weaves, and the drive's limits bind now and then.
             let stretch = 1.3e-3 + 4e-4 * (5.0 * t).sin();
-            let names = [
-                "car_hitch_x",
-                "car_hitch_y",
-                "car_hitch_vx",
-                "car_hitch_vy",
-                "tongue_x",
-                "tongue_y",
-                "tongue_vx",
-                "tongue_vy",
-                "psi_car",
-                "psi_trailer",
+            let drive = [
                 "omega_wheel",
                 "tau_available",
                 "tau_regen_available",
                 "F_drive_max",
             ];
+            let names: Vec<&str> = HITCH_POSE.iter().chain(&drive).copied().collect();
             let values = [
                 10.0 * t + stretch,
                 1e-4 * t.sin(),
@@ -285,6 +308,21 @@ pub fn stimulate(fmu: &Fmu, inst: &mut InstanceCS, t: f64) {
         _ => {}
     }
 }
+
+/// The hitch's pose inputs: the car's ball and the trailer's coupler (ground position and
+/// velocity), then the two headings.
+pub const HITCH_POSE: [&str; 10] = [
+    "car_hitch_x",
+    "car_hitch_y",
+    "car_hitch_vx",
+    "car_hitch_vy",
+    "tongue_x",
+    "tongue_y",
+    "tongue_vx",
+    "tongue_vy",
+    "psi_car",
+    "psi_trailer",
+];
 
 /// Runs `n` steps of `h` from `t0`, stimulating, and returns every output after each step.
 pub fn run(fmu: &Fmu, inst: &mut InstanceCS, t0: f64, h: f64, n: usize) -> Vec<Vec<f64>> {

@@ -60,6 +60,21 @@ def loop_source(master, order: list, sig_values: np.ndarray, every: int,
         body.append(f"{ind}st = {fn}{k}({args})")
         body.append(f"{ind}if st: refused(U{k}, '{what}', st, t)")
 
+    def transfer(k, fn, vr, n, values, what, ind=""):
+        """A get/set call of FMU ``k`` on its prebuilt arrays ``vr``, ``n``, ``values``."""
+        call(k, fn, f"C{k}, {vr}{k}, {n}{k}, {values}{k}", what, ind)
+
+    def transfers(k, u, method, calls):
+        """The subclass's ``method`` if hooked (then False), else each of ``calls`` (count
+        attribute, then :func:`transfer`'s arguments) whose count is not 0."""
+        if hooked:
+            body.append(f"{method}(U{k}, t)")
+            return False
+        for count, *args in calls:
+            if getattr(u, count):
+                transfer(k, *args)
+        return True
+
     for k, u in enumerate(order):
         env[f"U{k}"] = u
         env[f"C{k}"] = c_void_p(u.component)
@@ -87,12 +102,8 @@ def loop_source(master, order: list, sig_values: np.ndarray, every: int,
             body.append(f"TAKE(IDX{k}, out=IBUF{k})")
 
     def set_inputs(k, u):
-        if hooked:
-            body.append(f"SET_INPUTS(U{k}, t)")
-            return
-        if u.n_in:
-            call(k, "SR", f"C{k}, IVR{k}, NI{k}, IC{k}", "fmi2SetReal")
-        if u.nb_in:
+        real = ("n_in", "SR", "IVR", "NI", "IC", "fmi2SetReal")
+        if transfers(k, u, "SET_INPUTS", [real]) and u.nb_in:
             # the Boolean inputs' buffer holds the values last set: set only on a change
             # (as _set_inputs does, whose record bin_last is kept up to date)
             src = [int(i) for i in u.bin_src]
@@ -100,7 +111,7 @@ def loop_source(master, order: list, sig_values: np.ndarray, every: int,
                         + ":")
             for j, i in enumerate(src):
                 body.append(f"    BIC{k}[{j}] = BV[{i}]")
-            call(k, "SB", f"C{k}, BIVR{k}, NBI{k}, BIC{k}", "fmi2SetBoolean", ind="    ")
+            transfer(k, "SB", "BIVR", "NBI", "BIC", "fmi2SetBoolean", ind="    ")
             body.append(f"    U{k}.bin_last = bytes(BIC{k})")
 
     def do_step(k, u):
@@ -110,13 +121,8 @@ def loop_source(master, order: list, sig_values: np.ndarray, every: int,
             call(k, "DS", f"COMP{k}, t, H, 1", "fmi2DoStep")
 
     def get_outputs(k, u):
-        if hooked:
-            body.append(f"GET_OUTPUTS(U{k}, t)")
-            return
-        if u.n_out:
-            call(k, "GR", f"C{k}, OVR{k}, NO{k}, OPTR{k}", "fmi2GetReal")
-        if u.nb_out:
-            call(k, "GB", f"C{k}, BOVR{k}, NBO{k}, BOPTR{k}", "fmi2GetBoolean")
+        transfers(k, u, "GET_OUTPUTS", [("n_out", "GR", "OVR", "NO", "OPTR", "fmi2GetReal"),
+                                        ("nb_out", "GB", "BOVR", "NBO", "BOPTR", "fmi2GetBoolean")])
 
     units = list(enumerate(order))
     if master.ordering == "jacobi":

@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// `Default`: no components, no recording choices; a reader of a system file or an archive
+/// fills in what it holds and leaves the rest (`..Default::default()`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSpec {
     /// Names the run in messages and in the progress bar.

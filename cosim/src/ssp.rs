@@ -181,18 +181,11 @@ pub fn load(path: &Path, stop: Option<f64>) -> Result<SspRun> {
         components,
         connections,
         parameters,
-        signals: Vec::new(),
         start_time: start,
         stop_time: stop,
         step: step.unwrap_or(f64::NAN),
         ordering: "jacobi".into(),
-        order: Vec::new(),
-        record: None,
-        record_interval: None,
-        stop_when: None,
-        metrics: Default::default(),
-        meta: Value::Null,
-        clock: Default::default(),
+        ..Default::default()
     };
     Ok(SspRun { spec, dir })
 }

@@ -194,7 +194,6 @@ pub fn load(path: &Path, fmus: &Path, stop: f64, cache: &FmuCache) -> Result<Run
         components,
         connections,
         parameters,
-        signals: Vec::new(),
         start_time: f("start_time", 0.0),
         stop_time: stop,
         step: f("step", 1e-3),
@@ -204,11 +203,6 @@ pub fn load(path: &Path, fmus: &Path, stop: f64, cache: &FmuCache) -> Result<Run
             .unwrap_or("gauss-seidel")
             .to_string(),
         order,
-        record: None,
-        record_interval: None,
-        stop_when: None,
-        metrics: Default::default(),
-        meta: Value::Null,
-        clock: Default::default(),
+        ..Default::default()
     })
 }

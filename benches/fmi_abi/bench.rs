@@ -131,18 +131,16 @@ pub fn bench_fmu(entry: &Entry, lib_path: &Path, cfg: &Config) -> Result<Summary
         }),
     }];
     group.extend(base_step);
+    let steps = run_group(cfg, cfg.steps, group, runs, &mut only_calls, "physics-step");
+    steps.print_paired(&format!(
+        "fmi2DoStep / {}",
+        physics_name.unwrap_or("physics")
+    ));
     let GroupResult {
         fmu: dostep,
         physics,
         paired,
-    } = run_group(cfg, cfg.steps, group, runs, &mut only_calls, "physics-step");
-    if let (Some(d), Some(p), Some((r, lo, hi))) = (dostep, physics, paired) {
-        println!(
-            "    → fmi2DoStep / {}: {r:.2}× paired per round ({lo:.2}–{hi:.2}); overhead {:+.1} ns (medians)",
-            physics_name.unwrap_or("physics"),
-            d.median - p.median
-        );
-    }
+    } = steps;
 
     // 2. Getters on an instance one step in: the outputs are computed by the first get and
     // cached afterwards, so these are the cost of the call itself.
@@ -151,53 +149,41 @@ pub fn bench_fmu(entry: &Entry, lib_path: &Path, cfg: &Config) -> Result<Summary
         fmu.restart();
         unsafe { check(do_step(c, 0.0, H, TRUE), "fmi2DoStep") };
     }
-    if n_out > 0 && cfg.wants("get1") {
-        let vr = outputs[0];
-        let s = measure(
-            cfg,
-            cfg.calls,
-            || {},
-            |n| {
-                let mut st = 0;
-                let mut v = 0.0;
-                for _ in 0..n {
-                    st |= unsafe { get_real(c, black_box(&vr), 1, &mut v) };
-                    black_box(v);
-                }
-                check(st, "fmi2GetReal");
-            },
-        );
-        row(
-            &format!(
+    let first = &outputs[..n_out.min(1)];
+    let getters = [
+        (
+            "get1",
+            first,
+            format!(
                 "fmi2GetReal, 1 output ({}, cached)",
                 first_output.as_deref().unwrap_or("?")
             ),
-            &s,
-            None,
-        );
-        only_calls = Some(("fmi2GetReal", runs * cfg.calls + 1));
-    }
-    if n_out > 0 && cfg.wants("getall") {
+        ),
+        (
+            "getall",
+            &outputs[..],
+            format!("fmi2GetReal, all {n_out} Real outputs (cached)"),
+        ),
+    ];
+    for (only, vrs, label) in getters {
+        if n_out == 0 || !cfg.wants(only) {
+            continue;
+        }
+        let n = vrs.len();
         let s = measure(
             cfg,
             cfg.calls,
             || {},
-            |n| {
+            |k| {
                 let mut st = 0;
-                for _ in 0..n {
-                    st |= unsafe {
-                        get_real(c, black_box(outputs.as_ptr()), n_out, out.as_mut_ptr())
-                    };
+                for _ in 0..k {
+                    st |= unsafe { get_real(c, black_box(vrs.as_ptr()), n, out.as_mut_ptr()) };
                     black_box(&mut out);
                 }
                 check(st, "fmi2GetReal");
             },
         );
-        row(
-            &format!("fmi2GetReal, all {n_out} Real outputs (cached)"),
-            &s,
-            Some(n_out),
-        );
+        row(&label, &s, Some(n));
         only_calls = Some(("fmi2GetReal", runs * cfg.calls + 1));
     }
     if cfg.wants("set") {
@@ -253,24 +239,15 @@ pub fn bench_fmu(entry: &Entry, lib_path: &Path, cfg: &Config) -> Result<Summary
         }),
     }];
     group.extend(base_cycle);
-    let GroupResult {
-        fmu: cycle,
-        physics: physics_cycle,
-        paired: paired_cycle,
-    } = run_group(
+    run_group(
         cfg,
         cfg.steps,
         group,
         runs,
         &mut only_calls,
         "physics-cycle",
-    );
-    if let (Some(d), Some(p), Some((r, lo, hi))) = (cycle, physics_cycle, paired_cycle) {
-        println!(
-            "    → cycle / (physics step + outputs): {r:.2}× paired per round ({lo:.2}–{hi:.2}); overhead {:+.1} ns (medians)",
-            d.median - p.median
-        );
-    }
+    )
+    .print_paired("cycle / (physics step + outputs)");
     if physics_name.is_none() {
         println!("  (no Rust baseline registered for {id}: add it to rust_baselines() in benches/fmi_abi/tables.rs)");
     }
@@ -364,6 +341,18 @@ struct GroupResult {
     fmu: Option<Stats>,
     pub physics: Option<Stats>,
     paired: Option<(f64, f64, f64)>,
+}
+
+impl GroupResult {
+    /// The FMU/physics ratio paired round by round (`what` names it), if both ran.
+    fn print_paired(&self, what: &str) {
+        if let (Some(d), Some(p), Some((r, lo, hi))) = (self.fmu, self.physics, self.paired) {
+            println!(
+                "    → {what}: {r:.2}× paired per round ({lo:.2}–{hi:.2}); overhead {:+.1} ns (medians)",
+                d.median - p.median
+            );
+        }
+    }
 }
 
 /// Measures the FMU contender `group[0]` interleaved with the baselines after it (those

@@ -100,7 +100,8 @@ impl CarParams {
         self.m / self.wheelbase() * (self.a2 / self.c_af - self.a1 / self.c_ar)
     }
 
-    /// Road load of §1 at forward speed u: Crr·m·g·cos θ·tanh(u/0.1) + ½ρ·CdA·u|u| + m·g·sin θ, N.
+    /// The road load of spec §1 at forward speed u, N: what a trimmed start sets `F_trac0` to
+    /// (the same [`RoadLoad`] the right-hand side uses, so the trim is exact).
     pub fn road_load(&self, u: f64) -> f64 {
         RoadLoad::new(
             self.m,
@@ -219,9 +220,9 @@ enum Clip {
     Low,
 }
 
-/// Driver/powertrain of §1 and §8.2: e = v_ref − u, F_cmd = kp_drv·e + ki_drv·∫e + F_trac0,
-/// the gear direction d = +1 (v_ref ≥ 0) or −1 (v_ref < 0: reverse only when asked for), the
-/// traction limit hi = min(F_trac_max, P_max / max(d·u, 1 m/s)) and the brake limit.
+/// The driver/powertrain law of spec §1 as refined by §8.2 (command, gear direction,
+/// traction and brake limits), evaluated once per right-hand side so that the clamp's branch
+/// can be held over a sub-step ([`substep`]).
 struct Drive {
     e: f64,
     f_cmd: f64,
@@ -302,13 +303,9 @@ fn clip_at(p: &CarParams, k: &Held, s: &SVector<f64, 7>) -> Clip {
     drive(p, k.v_ref, s[3], s[6]).clip()
 }
 
-/// Right-hand side of §1 for state s = [X, Y, ψ, u, v, r, ∫e]; returns (ṡ, F_trac).
-///
-/// u̇ = (F_trac − F_rr − F_aero − F_grade + Fhx)/m + v·r, v̇ = (F_yf + F_yr + Fhy)/m − u·r,
-/// ṙ = (a1·F_yf − a2·F_yr − c_h·Fhy)/Iz, Ẋ = u cos ψ − v sin ψ, Ẏ = u sin ψ + v cos ψ, ψ̇ = r,
-/// with [Fhx, Fhy] = R(ψ)ᵀ[F_hitch_x, F_hitch_y], u_r = max(|u|, u_min),
-/// α_f = (v + a1·r)/u_r − sign(u)·δ, α_r = (v − a2·r)/u_r, F_y = −C·α·min(1, |u|/u_min)
-/// (the regularisation lets the car start from rest, the fade keeps a parked steered car put).
+/// The right-hand side of spec §1 for state s = [X, Y, ψ, u, v, r, ∫e]; returns (ṡ, F_trac).
+/// The state carries ∫e so that RK4 integrates the driver's integral with the body, at the
+/// same stages.
 ///
 /// `branch`: `None` evaluates the driver's clamp at `s` (the model as written); `Some(c)`
 /// holds the branch `c`, which makes the right-hand side smooth over an RK4 sub-step.
@@ -501,9 +498,9 @@ pub fn derivative(p: &CarParams, x: &CarState, u: &CarInputs) -> CarState {
     CarState::from_vector(&rhs(p, &k, &k.frame(x.psi), &x.to_vector(), None).0)
 }
 
-/// Outputs of §5 at state `x` with inputs `u`. Hitch ball p_h = (X, Y) − c_h(cos ψ, sin ψ),
-/// v_h = (Ẋ, Ẏ) − c_h·r·(−sin ψ, cos ψ); speed = √(u² + v²); F_trac from the driver law;
-/// ax = u̇ of the right-hand side.
+/// Outputs of spec §5 at state `x` with inputs `u` (hitch ball as spec §1 places it). `ax`
+/// and `F_trac` come from one more evaluation of the right-hand side, so they are exactly
+/// what the integration used at this state.
 ///
 /// Direct feed-through (for ModelStructure): `ax` depends on `F_hitch_x`, `F_hitch_y` and
 /// `v_ref` (through F_trac) — not on `delta`, which the linear bicycle's u̇ does not contain;

@@ -25,9 +25,8 @@ pub(super) fn grade_sin_cos(grade: f64) -> (f64, f64) {
     }
 }
 
-/// The road load of §1/§2 with its per-step constants:
-/// F_rr = Crr·m·g·cos θ·tanh(u/0.1), F_aero = ½ρ·CdA·u|u|, F_grade = m·g·sin θ (each positive
-/// opposing forward motion).
+/// The road load of spec §1 (the trailer's, §2, is the same) with what is constant over a
+/// step computed once, outside the RK4 stages.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct RoadLoad {
     /// Crr·m·g·cos θ
@@ -76,11 +75,10 @@ pub(super) fn sign(u: f64) -> f64 {
     1f64.copysign(u)
 }
 
-/// (F_yf, F_yr) of the two linear axles of §1/§2, the steered front `a_f` ahead of the CG
-/// and the rear `a_r` behind it, at body velocities u, v, yaw rate r and front-wheel angle δ:
-/// u_r = max(|u|, u_min), α_f = (v + a_f·r)/u_r − sign(u)·δ, α_r = (v − a_r·r)/u_r,
-/// F_y = −C·α·min(1, |u|/u_min). The regularisation lets the vehicle start from rest, the fade
-/// keeps a parked, steered vehicle put.
+/// (F_yf, F_yr) of the two linear axles of spec §1 (the trailer's of §2 are the same with its
+/// geometry), the steered front `a_f` ahead of the CG and the rear `a_r` behind it, at body
+/// velocities u, v, yaw rate r and front-wheel angle δ, regularised and faded at low speed as
+/// §1 says.
 ///
 /// `front` and `rear` are (distance from the CG, cornering stiffness); `u_min` is
 /// (u_min, 1/u_min).
@@ -159,7 +157,7 @@ impl Frame {
 }
 
 impl Heading {
-    /// Pose kinematics of §1: (Ẋ, Ẏ) = (u cos ψ − v sin ψ, u sin ψ + v cos ψ).
+    /// The pose kinematics (Ẋ, Ẏ) of spec §1 at this heading.
     #[inline(always)]
     pub fn ground_velocity(&self, u: f64, v: f64) -> (f64, f64) {
         (u * self.cos - v * self.sin, u * self.sin + v * self.cos)
@@ -175,8 +173,8 @@ pub(super) struct AxisPoint {
 }
 
 /// The point `l` ahead of the CG at ground position `xy`, ground velocity `xy_dot`, heading
-/// `psi` and yaw rate `r` (the car's hitch ball at l = −c_h, the trailer's tongue at l = a + f,
-/// §5): p = (X, Y) + l·(cos ψ, sin ψ), v = (Ẋ, Ẏ) + l·r·(−sin ψ, cos ψ).
+/// `psi` and yaw rate `r`: the car's hitch ball (l = −c_h, spec §1) and the trailer's tongue
+/// (l = a + f, §2), computed one way so that the hitch sees both ends alike.
 #[inline]
 pub(super) fn axis_point(
     xy: (f64, f64),
@@ -218,18 +216,14 @@ pub(super) fn check_finite<const N: usize>(
     }
 }
 
-/// Helpers of the car's and the trailer's tests.
-/// Time constant with which the brake stops the last creep at standstill, s (spec §8.2): the
-/// brake force is F_b = −clamp(F_ext + m·u/T_HOLD, −B, B) (B the brake demand, F_ext every
-/// other longitudinal force), which is −B·sign(u) while the car moves faster than
-/// ≈ (B + |F_ext|)·T_HOLD/m (≈ 0.1 m/s) and exactly cancels F_ext at rest (u̇ = −u/T_HOLD):
-/// the car is held with no creep and is never pushed backwards. λ·h_int = 0.1 at 1 ms.
+/// Time constant with which the brake stops the last creep at standstill, s (spec §8.2): why
+/// 10 ms: the full demand acts down to ≈ 0.1 m/s, and λ·h_int = 0.1 at the default 1 ms
+/// keeps RK4 accurate on the stiff hold.
 pub const T_HOLD: f64 = 0.01;
 
-/// A brake of demand `b` ≥ 0 on a body of mass `m` at speed `u` with every other longitudinal
-/// force `f_ext` (spec §8.2): F_b = −clamp(f_ext + m·u/T_HOLD, −b, b). It opposes motion with
-/// the full demand while moving, holds the body at rest against any force below `b`, and never
-/// pushes it backwards from rest. Shared by car and trailer.
+/// The brake force of spec §8.2 for demand `b` ≥ 0 on a body of mass `m` at speed `u` with
+/// every other longitudinal force `f_ext`: one function for the car's brake and the
+/// trailer's service brake (§8.3), so both hold at rest the same way.
 #[inline]
 pub fn brake_force(b: f64, m: f64, u: f64, f_ext: f64) -> f64 {
     // a held branch is evaluated a little past its boundary inside an RK4 step: b < 0 there
@@ -238,6 +232,7 @@ pub fn brake_force(b: f64, m: f64, u: f64, f_ext: f64) -> f64 {
     -fmin(fmax(f_ext + m * u * (1.0 / T_HOLD), -b), b)
 }
 
+/// Helpers of the car's and the trailer's tests.
 #[cfg(test)]
 pub(super) mod testing {
     /// `s0` advanced by `round(t_end / h)` calls of `step(s, h)`.

@@ -114,8 +114,8 @@ impl TrailerParams {
     }
 }
 
-/// Road load of §2 at forward speed u, N: Crr·m·g·cos θ·tanh(u/0.1) + ½ρ·Cd·A·u|u| + m·g·sin θ
-/// (positive opposes forward motion). At 55 mph, flat, this is the paper's Table 2 RL.
+/// The road load of spec §2 at forward speed u, N (positive opposes forward motion), through
+/// the same [`RoadLoad`] as the right-hand side; at 55 mph, flat, the paper's Table 2 RL.
 pub fn road_load(p: &TrailerParams, u: f64) -> f64 {
     RoadLoad::new(p.m, p.crr, aero_factor(p), sin_cos(p.grade)).total(u)
 }
@@ -239,25 +239,24 @@ fn clamp_load(w: f64, mg: f64) -> f64 {
     fmin(fmax(w, 0.0), mg)
 }
 
-/// Front-wheel load at the driving friction limit, §2: W_f with F_d = +μ·W_f solved from the
-/// pitch balance, W = (m g cos θ b + h F_rr)/(a + b + μ h), clamped to [0, m g].
+/// The front-wheel load at the driving friction limit (spec §2, clamped as §2.1 says), from
+/// the per-step constants in [`Held`]: shared by the drive force and `F_drive_max`, so a
+/// saturated drive force equals the limit exactly.
 #[inline]
 fn w_limit_driving(p: &TrailerParams, k: &Held, f_rr: f64) -> f64 {
     clamp_load((k.w_static + p.h * f_rr) * k.inv_ab_drive, k.mg)
 }
 
-/// Traction limit when driving, §2: `F_drive_max` = μ·(m g b cos θ + h F_rr)/(a + b + μ h)
-/// (= μ·W_f at F_d = μ·W_f, load clamped as W_f is), independent of τ_wheel.
+/// `F_drive_max` of spec §2: independent of τ_wheel, so the hitch controller never asks for
+/// torque the tyre cannot pass.
 #[inline]
 fn drive_max(p: &TrailerParams, k: &Held, f_rr: f64) -> f64 {
     p.mu * w_limit_driving(p, k, f_rr)
 }
 
-/// Drive force and front load, §2, closed form: W_f = (m g cos θ b − h (F_d − F_rr))/(a + b)
-/// clamped to [0, m g], F_d = clamp(τ/r_w, −μ W_f, μ W_f). If the request passes the friction
-/// test with the load it produces, F_d = τ/r_w; otherwise F_d = ±μ W_f and the linear pitch
-/// balance gives W_f = (m g cos θ b + h F_rr)/(a + b ± μ h). Returns (F_d, W_f). With
-/// μ h < a + b the choice is unique and F_d is continuous in τ.
+/// Drive force and front load (F_d, W_f) in the closed form of spec §2: the request if it
+/// passes the friction test with the load it produces, else the friction limit with the load
+/// solved at it (§2.1). With μ·h < a + b (§1.1) the choice is unique and F_d continuous in τ.
 #[inline]
 fn drive_force(p: &TrailerParams, k: &Held, f_rr: f64) -> (f64, f64) {
     let f_req = k.f_req;
@@ -282,15 +281,10 @@ struct Eval {
     f_b: f64,
 }
 
-/// Right-hand side of §2 for s = [X, Y, ψ, u, v, r]:
-///
-/// u̇ = (m·v·r + F_d cos δ_t − F_yf sin δ_t − F_rr − F_aero − F_grade + Fhx)/m_x,
-/// v̇ = −u·r + (F_d sin δ_t + F_yf cos δ_t + F_yr + Fhy)/m,
-/// ṙ = (a·(F_d sin δ_t + F_yf cos δ_t) − b·F_yr + (a+f)·Fhy)/Iz, pose as the car;
-/// [Fhx, Fhy] = R(ψ)ᵀ[F_hitch_x, F_hitch_y]; u_r = max(|u|, u_min),
-/// α_f = (v + a r)/u_r − sign(u) δ_t, α_r = (v − b r)/u_r, F_y = −C·α·min(1, |u|/u_min).
-/// `fr` is the sub-step's heading frame (sin/cos of ψ near ψ0, the hitch force in the body
-/// frame at ψ0).
+/// The right-hand side of spec §2 for s = [X, Y, ψ, u, v, r], with what the outputs need
+/// besides ([`Eval`]). `fr` is the sub-step's heading frame (sin/cos of ψ near ψ0, the hitch
+/// force in the body frame at ψ0): rotating within a sub-step instead of a fresh sin/cos per
+/// stage is what keeps the trajectories bit-identical (docs/performance.md, devices).
 #[inline(always)]
 fn rhs(p: &TrailerParams, k: &Held, fr: &Frame, s: &SVector<f64, 6>) -> Eval {
     let (psi, u, v, r) = (s[2], s[3], s[4], s[5]);
@@ -401,9 +395,9 @@ pub fn derivative(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Tra
     TrailerState::from_vector(&rhs(p, &k, &k.frame(x.psi), &x.to_vector()).ds)
 }
 
-/// Outputs of §5 at state `x` with inputs `u`. Tongue p_t = (X, Y) + (a+f)(cos ψ, sin ψ),
-/// v_t = (Ẋ, Ẏ) + (a+f)·r·(−sin ψ, cos ψ); ω_wheel = (u cos δ_t + (v + a r) sin δ_t)/r_w
-/// (rolling, no slip); F_drive, W_front and F_drive_max from the closed form; ax = u̇.
+/// Outputs of spec §5 at state `x` with inputs `u` (tongue point and wheel speed as spec §2
+/// defines them). The forces and `ax` come from one more evaluation of the right-hand side,
+/// so they are exactly what the integration used at this state.
 ///
 /// Direct feed-through: `omega_wheel` on `delta_t`; `F_drive`, `W_front` on `tau_wheel`;
 /// `ax` on `tau_wheel`, `F_hitch_*`, `delta_t`; the rest is a function of state.

@@ -23,7 +23,7 @@ reported.
 3. Instructions per system step (callgrind, independent of the load): ``cosim run`` of the
    archive for T and 2T, the difference over the extra steps; the part inside the four FMU
    libraries, beside the sum of the four FMUs' set + doStep + get cycles of
-   docs/performance.md (1303 + 1686 + 2089 + 2815 = 7893 instructions).
+   docs/performance.md, "The get/set fast path" (1425 + 1681 + 2230 + 2843 = 8179 instructions).
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ from trailersim import native, prepare  # noqa: E402
 from trailersim.ssp import engines  # noqa: E402
 from trailersim.ssp.export import export  # noqa: E402
 
-CYCLES = {"motor": 1303, "hitch": 1686, "car": 2089, "trailer": 2815}   # docs/performance.md
+CYCLES = {"motor": 1425, "hitch": 1681, "car": 2230, "trailer": 2843}   # docs/performance.md
 RECORD10 = ["car.x", "car.y", "car.psi", "car.vx", "trailer.psi", "trailer.vx",
             "hitch.F_axial", "hitch.phi", "motor.tau_wheel", "hitch.tau_cmd"]
 

@@ -59,20 +59,21 @@ fn fresh_model<M: Model>(inputs: &[Held]) -> M {
     let table = M::table();
     let mut m = M::new();
     for h in inputs {
-        let vr = h.vr as usize;
+        // By value reference, not position: retired variables leave holes (table::Slots).
+        let vr = h.vr;
         let set_ok = match h.value {
             Value::Real(v) => table
-                .reals
+                .real_column()
                 .get(vr)
                 .and_then(|r| r.set)
                 .map(|set| set(&mut m, v)),
             Value::Integer(v) => table
-                .integers
+                .integer_column()
                 .get(vr)
                 .and_then(|r| r.set)
                 .map(|set| set(&mut m, v)),
             Value::Boolean(v) => table
-                .booleans
+                .boolean_column()
                 .get(vr)
                 .and_then(|r| r.set)
                 .map(|set| set(&mut m, v)),

@@ -316,11 +316,11 @@ impl Plan {
             // An input nothing drives may be given a start value (FMI 2.0 §2.2.7: inputs
             // are settable before initialisation; an SSP binds constant scenario inputs so);
             // a driven input's start would be overwritten at once, so it is refused.
-            let driven =
-                src_of.contains_key(q.as_str()) || signals_in.iter().any(|(_, _, s)| s.name == *q);
+            let is_driven =
+                driven.contains_key(q.as_str()) || signals_in.iter().any(|(_, _, s)| s.name == *q);
             match v.causality.as_str() {
                 "parameter" => {}
-                "input" if !driven => {}
+                "input" if !is_driven => {}
                 "input" => {
                     return Err(Error::input(format!(
                         "{what}: an input driven by a connection or a signal; a start value would be overwritten"

@@ -153,3 +153,24 @@ def test_ssp_archives_agree_with_libcosim_bit_for_bit(tmp_path):
         assert lc.time.tobytes() == nat.time[1:].tobytes()
         differ = [n for n in rec if lc[n].tobytes() != nat[n][1:].tobytes()]
         assert not differ, f"{ssp.name}: {differ}"
+
+
+def test_ssp_start_value_on_a_driven_input_is_refused(tmp_path):
+    """An SSP may bind an undriven input's start value (the cruise's car.v_ref); on an input a
+    connection drives, the start would be overwritten at once: refused, naming the input."""
+    import zipfile
+
+    from trailersim.ssp.export import export, ssp_members
+
+    src = export(tmp_path / "zigzag.ssp", scenario="zigzag", mode=4)   # car.delta from inputs.fmu
+    members = ssp_members(src)
+    ssv = members["resources/car.ssv"].decode()
+    members["resources/car.ssv"] = ssv.replace(
+        "<ssv:Parameters>", '<ssv:Parameters>\n    <ssv:Parameter name="delta"><ssv:Real value="0.0" unit="rad"/></ssv:Parameter>', 1
+    ).encode()
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(bad, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    with pytest.raises(NativeError, match=r"parameter car\.delta: an input driven by a connection"):
+        native.run_file(bad, stop_time=0.01)

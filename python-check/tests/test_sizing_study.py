@@ -202,3 +202,22 @@ def test_critical_speed_of_the_paper_design_is_the_analysis_own(tmp_path):
     c = rec["margins"]["critical speed"]
     # unloaded: stable over the analysis' whole scan (null -> inf), so the loaded case binds
     assert c["value"] == own["critical_speed"] and c["limit"] == 40.0 and c["margin"] > 0
+
+
+def test_polish_backs_an_infeasible_point_off_the_constraints_it_misses(tmp_path):
+    # 75 kW misses both the 0-60 and the hitch-force targets of the 1-D problem (the
+    # boundary is near 77 kW): the polish must reach a design that meets every constraint
+    # under the same strict check, close to the boundary, without touching the targets
+    st = Study(E.Evaluator(RAMP, cache_dir=tmp_path), SerialExecutor(), TARGETS, **SMALL)
+    start = M.PAPER.replace(P_max=75e3)
+    pol = st.polish(st.u_of(start))
+    assert set(pol["violated"]) == {"0-60", "hitch force"}
+    assert pol["steps"] and pol["steps"][-1]["feasible"] and pol["design"] is not None
+    assert st.tg == TARGETS
+    rec = st.memo[tuple(M.to_vector(M.Design(**pol["design"])))]
+    assert rec["feasible"] and min(c["margin"] for c in rec["margins"].values()) >= 0
+    assert 75e3 < pol["design"]["P_max"] < 79e3 and "P_max 75.00 kW ->" in pol["message"]
+    # a point that already meets everything is left as it is, at no cost
+    n = len(st.history)
+    again = st.polish(st.u_of(M.Design(**pol["design"])))
+    assert again["steps"] == [] and again["design"] == pol["design"] and len(st.history) == n

@@ -81,6 +81,8 @@ def add_parsers(sub):
     p.add_argument("--maxiter", type=int, default=60, help="iterations (cobyqa: evaluations; de: generations)")
     p.add_argument("--popsize", type=int, default=6, help="de: population per variable")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--no-polish", action="store_true", help="keep the optimiser's last point as it is "
+                   "(default: back it off the constraints it still misses, docs/sizing.md)")
     p.add_argument("--no-verify", action="store_true", help="skip re-running the optimum fresh (no cache)")
     p.add_argument("--out", default="out/sizing/size.json", help="study file (default out/sizing/size.json)")
     _common(p)
@@ -208,7 +210,8 @@ def cmd_size(args) -> int:
         study.evaluate([M.PAPER], tag="paper")
         if args.lhs_first:
             study.lhs(args.lhs_first, seed=args.seed)
-        opt = study.optimise(args.method, maxiter=args.maxiter, seed=args.seed, popsize=args.popsize)
+        opt = study.optimise(args.method, maxiter=args.maxiter, seed=args.seed, popsize=args.popsize,
+                             polish=not args.no_polish)
         best = opt["best"]
         extra = {"kind": "size", "optimiser": {k: v for k, v in opt.items() if k != "best"}}
         verified = None
@@ -222,6 +225,10 @@ def cmd_size(args) -> int:
         print(f"size ({args.method}): {opt['nfev']} designs evaluated in {opt['wall']:.1f} s, "
               f"{opt['message']}; runs {study.computed_runs} computed, {study.cached_runs} cached; "
               f"{study.ex.name}")
+        pol = opt.get("polish")
+        if pol and pol.get("steps"):
+            print("polish: the optimiser's point missed " + ", ".join(
+                f"{n} (margin {m:+.2g})" for n, m in pol["violated"].items()) + "; " + pol["message"])
         print_record(study.memo.get(tuple(M.to_vector(M.PAPER))), "paper's design")
         print_record(best, "optimum")
         if verified is not None:

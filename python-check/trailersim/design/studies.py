@@ -116,38 +116,46 @@ class Study:
     def _names(self, rec) -> list[str]:
         return list(rec["margins"])
 
+    def _jacobian(self, u, fd_step: float, tag: str) -> np.ndarray:
+        """d margins / d u by forward differences (a step back where a forward one leaves the
+        box), the k + 1 designs evaluated together (in parallel); rows: constraints."""
+        k = len(self.variables)
+        u = np.clip(np.asarray(u, float), 0, 1)
+        pts = [u] + [u + (fd_step if u[i] + fd_step <= 1 else -fd_step) * np.eye(k)[i] for i in range(k)]
+        recs = self.evaluate([self.design_at(p) for p in pts], tag=tag)
+        g0 = self._margin_vector(recs[0])
+        return np.array([(self._margin_vector(r) - g0) / (pts[i + 1][i] - u[i])
+                         for i, r in enumerate(recs[1:])]).T
+
+    def _mass(self, u) -> float:
+        """The objective in the optimisers' units: added mass [t] at the cube point u."""
+        return M.masses(self.design_at(u), self.ev.plan.payload)["empty"] / 1000.0
+
+    def _mass_jac(self, u) -> np.ndarray:
+        h, k = 1e-6, len(self.variables)
+        return np.array([(self._mass(u + h * np.eye(k)[i]) - self._mass(u)) / h for i in range(k)])
+
     def optimise(self, method: str = "slsqp", x0: M.Design | None = None, maxiter: int = 60,
-                 seed: int = 1, popsize: int = 6, fd_step: float = 0.02) -> dict:
+                 seed: int = 1, popsize: int = 6, fd_step: float = 0.02, polish: bool = True) -> dict:
         from scipy.optimize import NonlinearConstraint, differential_evolution, minimize
 
-        k = len(self.variables)
         if x0 is None:     # warm start: the best feasible design seen (a sweep's), else the base
             seen = self.best()
             x0 = M.Design(**seen["design"]) if seen else self.base
         u0 = np.clip(self.u_of(x0), 0.0, 1.0)
-        mass = lambda u: M.masses(self.design_at(u), self.ev.plan.payload)["empty"] / 1000.0
+        mass, mass_jac = self._mass, self._mass_jac
         start = len(self.history)
 
         def cons(u):
             return self._margin_vector(self.evaluate([self.design_at(np.clip(u, 0, 1))], tag=method)[0])
 
         def cons_jac(u):
-            # forward differences, the k + 1 designs evaluated together (in parallel)
-            u = np.clip(np.asarray(u, float), 0, 1)
-            pts = [u] + [u + (fd_step if u[i] + fd_step <= 1 else -fd_step) * np.eye(k)[i] for i in range(k)]
-            recs = self.evaluate([self.design_at(p) for p in pts], tag=method + " gradient")
-            g0 = self._margin_vector(recs[0])
-            return np.array([(self._margin_vector(r) - g0) / (pts[i + 1][i] - u[i])
-                             for i, r in enumerate(recs[1:])]).T
-
-        def mass_jac(u):
-            h = 1e-6
-            return np.array([(mass(u + h * np.eye(k)[i]) - mass(u)) / h for i in range(k)])
+            return self._jacobian(u, fd_step, method + " gradient")
 
         names = self._names(self.evaluate([self.design_at(u0)], tag="start")[0])
         n_c = len(names)
         t0 = time.perf_counter()
-        box = [(0.0, 1.0)] * k
+        box = [(0.0, 1.0)] * len(self.variables)
         if method == "de":
             nlc = NonlinearConstraint(cons, np.zeros(n_c), np.full(n_c, np.inf))
             r = differential_evolution(mass, box, constraints=(nlc,), maxiter=maxiter, popsize=popsize,
@@ -166,6 +174,10 @@ class Study:
                          options={"maxfev": maxiter, "initial_tr_radius": 0.25, "final_tr_radius": 1e-3})
         else:
             raise ValueError(f"--method {method!r}: expected cobyqa, slsqp, trust-constr or de")
+        n_opt = len(self.history) - start
+        # the optimiser's own margins at r.x (from the memo) before the polish adds designs
+        x_rec = self.evaluate([self.design_at(np.clip(r.x, 0, 1))], tag=method)[0]
+        pol = self.polish(r.x, fd_step=fd_step) if polish else None
         wall = time.perf_counter() - t0
         best = self.best(self.history[start:])
         sens = None
@@ -178,7 +190,80 @@ class Study:
         return {"method": method, "success": bool(getattr(r, "success", False)),
                 "sensitivity_kg_per_10pct": sens,
                 "message": str(getattr(r, "message", "")), "nfev": len(self.history) - start,
-                "x": self.design_at(np.clip(r.x, 0, 1)).as_dict(), "best": best, "wall": wall}
+                "nfev_optimiser": n_opt, "x": x_rec["design"], "x_feasible": x_rec["feasible"],
+                "x_objective": x_rec["objective"], "polish": pol, "best": best, "wall": wall}
+
+    def polish(self, u, fd_step: float = 0.02, delta: float = 1e-4, tries: int = 6,
+               radius: float = 0.05) -> dict:
+        """Back a converged optimiser's point off the constraints it still violates.
+
+        An SQP converges to its tolerance, so its last point can miss a binding target by a
+        few 1e-5 (SOC 0.19999 against 0.2), and the strict check then rejects it. A back-off
+        inside the optimiser (margin − δ) breaks its line search, the hitch-force margin being
+        a max over runs; so the polish comes after: from u, with the Jacobian of the margins
+        there (the optimiser's last gradient, in the memo), the linear programme
+
+            min  ∇m·du   s.t.  g + J·du ≥ b,  0 ≤ u + du ≤ 1,  |du| ≤ radius
+
+        with b = δ for a violated margin and min(g, δ) for a met one (kept, and never made
+        worse than it is where it is within δ of its limit: a margin no variable moves, the
+        paper's box volume at 0, stays feasible), gives the cheapest step in added mass that
+        puts every violated margin δ inside its limit to first order; the design there is
+        evaluated (all its runs), and while it still misses a constraint the step is taken
+        again from the new point with that constraint's δ four times larger (a chord step: the
+        same J). The targets are never changed and the result is judged by the same strict
+        check. Returns what it did."""
+        from scipy.optimize import linprog
+
+        k = len(self.variables)
+        u = np.clip(np.asarray(u, float), 0, 1)
+        rec = self.evaluate([self.design_at(u)], tag="polish")[0]
+        names = self._names(rec)
+        out = {"from": rec["design"], "from_objective": rec["objective"],
+               "violated": {n: c["margin"] for n, c in rec["margins"].items() if c["margin"] < 0},
+               "delta": delta, "steps": [], "design": None}
+        if rec["feasible"]:
+            out.update(design=rec["design"], objective=rec["objective"],
+                       message="the optimiser's point meets every constraint: no polish")
+            return out
+        J = self._jacobian(u, fd_step, "polish gradient")
+        c = self._mass_jac(u)
+        deltas = np.full(len(names), float(delta))
+        uk, gk = u, self._margin_vector(rec)
+        for _ in range(tries):
+            target = np.where(gk < 0, deltas, np.minimum(gk, deltas))
+            # du = p − q, p, q ≥ 0; a tiny |du| cost picks the shortest of equal-mass steps
+            cost = np.concatenate([c, -c]) + 1e-9
+            A = -np.hstack([J, -J])                      # −J·du ≤ g − target
+            lo = np.maximum(-uk, -radius)
+            hi = np.minimum(1 - uk, radius)
+            bounds = [(0, max(h, 0)) for h in hi] + [(0, max(-lo_, 0)) for lo_ in lo]
+            lp = linprog(cost, A_ub=A, b_ub=gk - target, bounds=bounds, method="highs")
+            if not lp.success:
+                out["message"] = (f"no step within {radius:g} of the cube puts every margin {delta:g} "
+                                  f"inside to first order ({lp.message})")
+                break
+            du = lp.x[:k] - lp.x[k:]
+            un = np.clip(uk + du, 0, 1)
+            r = self.evaluate([self.design_at(un)], tag="polish")[0]
+            out["steps"].append({"design": r["design"], "objective": r["objective"],
+                                 "feasible": r["feasible"],
+                                 "margins": {n: v["margin"] for n, v in r["margins"].items()}})
+            if r["feasible"]:
+                moved = {v: (out["from"][v], r["design"][v]) for v in self.variables
+                         if r["design"][v] != out["from"][v]}
+                out.update(design=r["design"], objective=r["objective"],
+                           message=f"{len(out['steps'])} step(s): " + ", ".join(
+                               f"{v} {M.fmt_quantity(a, M.UNITS[v])} -> {M.fmt_quantity(b, M.UNITS[v])}"
+                               for v, (a, b) in moved.items())
+                           + f"; added mass {rec['objective']:.2f} -> {r['objective']:.2f} kg")
+                return out
+            gn = self._margin_vector(r)
+            deltas = np.where(gn < 0, 4 * deltas, deltas)
+            uk, gk = un, gn
+        else:
+            out["message"] = f"{tries} steps and still a constraint missed"
+        return out
 
     # --- results
     def best(self, recs=None) -> dict | None:

@@ -191,6 +191,11 @@ def section(ctx) -> Section | None:
         opt = size.get("optimiser", {})
         parts.append(f"<p>Optimiser: {esc(opt.get('method'))}, {opt.get('nfev')} designs, "
                      f"{esc(opt.get('message'))} ({opt.get('wall', 0):.0f} s wall).</p>")
+        pol = opt.get("polish")
+        if pol and pol.get("steps"):
+            parts.append("<p>Polish (the optimiser's last point missed "
+                         + esc(", ".join(f"{n} by {-m:.2g}" for n, m in pol["violated"].items()))
+                         + " in normalised margin): " + esc(pol.get("message")) + ".</p>")
         sens = opt.get("sensitivity_kg_per_10pct") if opt.get("success") else None
         if not sens:
             parts.append("<p class='small'>No sensitivity bars: they come from the Lagrange multipliers "

@@ -221,3 +221,54 @@ def test_polish_backs_an_infeasible_point_off_the_constraints_it_misses(tmp_path
     n = len(st.history)
     again = st.polish(st.u_of(M.Design(**pol["design"])))
     assert again["steps"] == [] and again["design"] == pol["design"] and len(st.history) == n
+
+
+def test_implausible_inputs_are_reported_once_per_parameter_with_the_worst_value(tmp_path):
+    import warnings
+
+    from trailersim.errors import InputWarning
+
+    designs = [M.PAPER.replace(P_max=150e3, N=n) for n in (4.0, 7.0, 8.0)]
+    J = {d.N: M.parameters(d, M.PAYLOAD0)["trailer.J_drive"] for d in designs}
+    assert J[4.0] <= 10.0 < J[7.0] < J[8.0]          # the plausible range of J_drive: [0, 10] kg·m²
+    st = Study(E.Evaluator(RAMP, cache_dir=tmp_path), SerialExecutor(), TARGETS,
+               variables=("N",), bounds={"N": (2.0, 8.0)})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        st.evaluate(designs)
+    assert not [w for w in caught if issubclass(w.category, InputWarning)
+                and "trailer.J_drive" in str(w.message)]
+    c = st.implausible["trailer.J_drive"]
+    assert c["designs"] == 2 and c["worst"] == J[8.0] and c["design"]["N"] == 8.0
+    notes = [n for n in st.implausible_notes() if n.startswith("trailer.J_drive")]
+    assert len(notes) == 1 and "in 2 design(s)" in notes[0] and "[0, 10] kg.m2" in notes[0]
+    # the same runs through trailersim.run warn as before
+    with pytest.warns(InputWarning, match="trailer.J_drive"):
+        trailersim.run("accel_0_60", mode=4, stop_time=0.01, progress=False,
+                       overrides={"trailer.J_drive": J[8.0]})
+
+
+@pytest.mark.parametrize("engine", ["fmpy", "native"])
+def test_cycle_figures_from_the_short_record_equal_the_full_records_to_the_bit(engine, tmp_path):
+    # the sizing records 5 signals of a cycle run; the figures must be those that
+    # cycles.cycle_metrics gives from the 17 of cycles.RECORD, to the bit
+    from trailersim import cycles
+    from trailersim import scenario as S
+    from trailersim.system import load_system
+
+    if E.engine_problem(engine):
+        pytest.skip(E.engine_problem(engine))
+    plan = RAMP.replace(accel=(), cycles=(E.CYCLE_CITY,), stop_cap=30.0, engine=engine, brake=True)
+    d = M.PAPER.replace(P_max=90e3)
+    (job,) = [j for j in E.Evaluator(plan).jobs(d) if j["kind"] == "cycle"]
+    assert job["record"] == E.RECORD["cycle"] and len(job["record"]) < len(cycles.RECORD)
+    short = E.run_job(job)
+    res = S.run(job["scenario"], **E._run_kwargs({**job, "record": list(cycles.RECORD)}))
+    params = {**load_system().start_parameters(), **job["overrides"]}
+    params["hitch.r_w"] = params["trailer.r_w"]
+    m = cycles.cycle_metrics(res, S.scenario_trace(S.load_scenario(job["scenario"])), params)
+    full = {"distance": m["distance"], "battery_J": m["energy"]["battery"], "soc_end": m["soc_end"],
+            "range_m": m["range_m"], "max_abs_F": m["F_axial_max"], "trace_max_err": m["max_err"],
+            "trace_rms_err": m["rms_err"], "trace_share_outside": m["share_outside"]}
+    assert {k: short[k] for k in full} == full
+    assert short["steps"] == int(res.steps) and short["distance"] > 20.0

@@ -153,7 +153,7 @@ def print_record(rec, label: str, out=None):
     print("  " + ", ".join(f"{k} {M.fmt_quantity(d[k], M.UNITS[k])}" for k in M.VARIABLES), file=out)
     for name, c in rec["margins"].items():
         print(f"  {name:15s} {M.fmt_quantity(c['value'], c['unit']):>12s} {c['sense']} {M.fmt_quantity(c['limit'], c['unit']):>12s}"
-              f"  margin {c['margin']:+.3f}" + (f"  ({c['where']})" if c.get("where") else ""), file=out)
+              f"  margin {c['margin']:+.3g}" + (f"  ({c['where']})" if c.get("where") else ""), file=out)
 
 
 def _run(args, body) -> int:
@@ -164,7 +164,11 @@ def _run(args, body) -> int:
         return 2
     try:
         with study.ex:
-            return body(study)
+            try:
+                return body(study)
+            finally:
+                for note in study.implausible_notes():     # once per parameter per study
+                    print(f"note: {note}", file=sys.stderr)
     except KeyboardInterrupt:
         print("interrupted: finished runs are in the cache; run the same command again to go on",
               file=sys.stderr)

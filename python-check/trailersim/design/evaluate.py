@@ -34,8 +34,13 @@ CITY_SHARE = 0.55                 # EPA combined city/highway weighting 55/45 (s
 LOAD_NAMES = ("loaded", "unloaded")
 ENGINES = ("fmpy", "native")
 
+# what each kind of run records (every step): only what its figures use. A cycle's figures
+# (distance, battery energy, SOC, hitch force, trace miss) need 5 of the 17 signals of
+# cycles.RECORD (the energy budget's terms are not sizing figures); the figures are the
+# same to the bit as from the full record (tests/test_sizing_study.py)
 RECORD = {"accel": ["car.vx", "hitch.F_axial"], "manoeuvre": ["hitch.F_axial"],
-          "grade": ["hitch.F_axial"], "car": ["car.vx"]}
+          "grade": ["hitch.F_axial"], "car": ["car.vx"],
+          "cycle": ["car.x", "car.vx", "hitch.F_axial", "motor.E_elec", "motor.soc"]}
 
 
 class EvaluationError(RuntimeError):
@@ -160,18 +165,22 @@ def _run_kwargs(job: dict) -> dict:
 
 
 def _cycle_figures(res, job: dict) -> dict:
+    """The sizing's figures of a run on a drive cycle, each by the formula of
+    :func:`trailersim.cycles.cycle_metrics` (spec §8.4), from :data:`RECORD` ``["cycle"]``."""
     from .. import cycles      # issue 10's module: present whenever a cycle scenario is
-    sc = S.load_scenario(job["scenario"])
-    trace = S.scenario_trace(sc)
-    params = dict(load_system().start_parameters())
-    params.update(job["overrides"])
-    params.setdefault("hitch.r_w", params["trailer.r_w"])
-    params["hitch.r_w"] = params["trailer.r_w"]          # the system file's parameter link
-    m = cycles.cycle_metrics(res, trace, params)
-    return {"distance": m["distance"], "battery_J": m["energy"]["battery"],
-            "soc_end": m["soc_end"], "range_m": m["range_m"], "max_abs_F": m["F_axial_max"],
-            "trace_max_err": m["max_err"], "trace_rms_err": m["rms_err"],
-            "trace_share_outside": m["share_outside"]}
+
+    trace = S.scenario_trace(S.load_scenario(job["scenario"]))
+    t, x, v = res.time, res["car.x"], res["car.vx"]
+    dist = float(x[-1] - x[0])
+    soc = res["motor.soc"]
+    soc0, soc_end = float(soc[0]), float(soc[-1])
+    e = res["motor.E_elec"]
+    miss = cycles.trace_miss(trace, t, v)
+    return {"distance": dist, "battery_J": float(e[-1] - e[0]), "soc_end": soc_end,
+            "range_m": cycles.extrapolated_range(dist, soc0, soc_end),
+            "max_abs_F": float(np.max(np.abs(res["hitch.F_axial"]))),
+            "trace_max_err": miss["max_err"], "trace_rms_err": miss["rms_err"],
+            "trace_share_outside": miss["share_outside"]}
 
 
 def _stability_figures(job: dict) -> dict:
@@ -185,6 +194,39 @@ def _stability_figures(job: dict) -> dict:
     return {"critical_speed": math.inf if v is None else float(v), "scan_max": float(top)}
 
 
+def implausible(overrides: dict) -> dict:
+    """``{name: (value, low, high, unit)}`` of the overrides outside their parameter's declared
+    plausible range (the InputWarning of a run; the study reports each parameter once, with
+    its worst value, instead of every run warning about it)."""
+    from ..parameters import plausible_ranges
+
+    ranges = plausible_ranges()
+    sys_ = load_system()
+    out = {}
+    for k, v in overrides.items():
+        r = ranges.get(k)
+        if r is not None and not isinstance(v, bool) and not (r[0] <= float(v) <= r[1]):
+            out[k] = (float(v), r[0], r[1], sys_.variable(k).unit or "1")
+    return out
+
+
+def _run_quiet(job: dict):
+    """``S.run`` without the InputWarnings about the job's own overrides (the study reports
+    those once per parameter, :func:`implausible`); any other warning passes as it is."""
+    import warnings
+
+    from ..errors import InputWarning, arg_name
+
+    own = tuple(f"{arg_name('overrides')} {k}=" for k in job["overrides"])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InputWarning)
+        res = S.run(job["scenario"], **_run_kwargs(job))
+    for w in caught:
+        if not (issubclass(w.category, InputWarning) and str(w.message).startswith(own)):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return res
+
+
 def run_job(job: dict) -> dict:
     """Run one job (no cache) and return its figures (SI units)."""
     t0 = time.perf_counter()
@@ -192,7 +234,7 @@ def run_job(job: dict) -> dict:
         f = _stability_figures(job)
         f["wall"] = time.perf_counter() - t0
         return f
-    res = S.run(job["scenario"], **_run_kwargs(job))
+    res = _run_quiet(job)
     f: dict = {"t_end": float(res.time[-1]), "steps": int(res.steps), "wall": res.wall_time,
                "nan": sorted(res.has_nan())}
     if job["kind"] == "cycle":
@@ -275,10 +317,7 @@ class Evaluator:
         job = {"kind": kind, "scenario": scenario, "load": load, "mode": 4,
                "overrides": overrides, "components": components, "stop_time": stop,
                "step": self.plan.step, "engine": self.plan.engine,
-               "record": RECORD.get(kind) if kind != "cycle" else None}
-        if kind == "cycle":
-            from .. import cycles
-            job["record"] = list(cycles.RECORD)
+               "record": RECORD.get(kind)}
         ident = {k: v for k, v in job.items() if k not in ("load",)}
         ident.update({"scenario_spec": sc, "guids": _guids(), "version": EVAL_VERSION})
         if kind == "stability":

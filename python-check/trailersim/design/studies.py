@@ -22,7 +22,7 @@ import numpy as np
 
 from . import model as M
 from . import problem as P
-from .evaluate import Evaluator, Plan
+from .evaluate import Evaluator, Plan, implausible
 
 STUDY_VERSION = 1
 
@@ -47,6 +47,7 @@ class Study:
         self.t_car = None
         self.computed_runs = 0
         self.cached_runs = 0
+        self.implausible: dict[str, dict] = {}   # parameter -> its worst value outside the plausible range
 
     # --- evaluation
     def _ref(self):
@@ -77,6 +78,7 @@ class Study:
             res = self.ex.run(batches, self.ev.cache_dir, label=f"{label} ({len(new)})")
             self._count(res)
             for d, bs in zip(new, per):
+                self._note_implausible(d, bs)
                 e = self.ev.assemble(d, res, jobs=[j for b in bs for j in b])
                 m = P.margins(e, t_car, self.tg)
                 rec = {"design": d.as_dict(), "objective": P.objective(e), "margins": m,
@@ -85,6 +87,34 @@ class Study:
                 self.memo[tuple(M.to_vector(d))] = rec
                 self.history.append(rec)
         return [self.memo[tuple(M.to_vector(d))] for d in designs]
+
+    def _note_implausible(self, d: M.Design, batches):
+        """Each parameter outside its plausible range once per study: the worst value (the
+        farthest outside, in widths of the range) and how many designs had one."""
+        seen = set()
+        for b in batches:
+            for name, (v, lo, hi, unit) in (implausible(b[0]["overrides"]) if b else {}).items():
+                out = (v - hi if v > hi else lo - v) / max(hi - lo, 1e-300)
+                cur = self.implausible.get(name)
+                if cur is None:
+                    cur = self.implausible[name] = {"low": lo, "high": hi, "unit": unit, "designs": 0,
+                                                    "worst": v, "by": -1.0, "design": d.as_dict()}
+                if name not in seen:
+                    cur["designs"] += 1
+                    seen.add(name)
+                if out > cur["by"]:
+                    cur.update(worst=v, by=out, design=d.as_dict())
+
+    def implausible_notes(self) -> list[str]:
+        """One line per parameter that left its plausible range in this study."""
+        out = []
+        for name, c in sorted(self.implausible.items()):
+            u = "" if c["unit"] == "1" else f" {c['unit']}"
+            out.append(f"{name} outside its plausible range [{c['low']:g}, {c['high']:g}]{u} in "
+                       f"{c['designs']} design(s), worst {c['worst']:.4g}{u} (at "
+                       + ", ".join(f"{k} {M.fmt_quantity(c['design'][k], M.UNITS[k])}" for k in self.variables)
+                       + "); the runs went on")
+        return out
 
     # --- coordinates
     def design_at(self, u) -> M.Design:
@@ -302,6 +332,7 @@ class Study:
                 "variables": list(self.variables), "bounds": self.bounds, "t_car": self.t_car,
                 "executor": self.ex.name, "skipped": list(self.ev.skipped),
                 "runs": {"computed": self.computed_runs, "cached": self.cached_runs},
+                "implausible": self.implausible,
                 "paper": self.memo.get(tuple(M.to_vector(M.PAPER))),
                 "best": self.best(), "pareto": self.pareto(), "convergence": self.convergence(),
                 "history": self.history, **(extra or {})}

@@ -51,8 +51,10 @@ SIZING_ARGS ?= --plan standard --lhs-first 16 --maxiter 12
 sizing: pack venv
 	PYTHONPATH=python-check $(PY) -m trailersim size $(SIZING_ARGS)
 
+# full designs per minute, native vs fmpy master (docs/sizing.md); ≈ 20 min, the fmpy part most of it
 bench-sizing: pack venv
-	$(PY) python-check/bench_sizing.py
+	$(CARGO) build --release --locked -p cosim
+	$(PY) python-check/bench_sizing.py $(BENCH_SIZING_ARGS)
 
 fmi-sim-check: pack
 	scripts/fmi-sim-check.sh

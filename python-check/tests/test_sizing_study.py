@@ -127,6 +127,7 @@ def test_dask_worker_killed_mid_sweep_loses_no_result(tmp_path):
     (["sweep", "--grid", "2", "--bounds", "X=1:2"], "unknown variable"),
     (["size", "--plan", "tiny"], "--plan"),
     (["size", "--engine", "rust"], "--engine"),
+    (["sweep", "--grid", "2", "--base", "no_such_study.json"], "--base"),
 ])
 def test_cli_usage_errors_exit_2_naming_the_option(argv, needle, capsys, tmp_path):
     rc = main(argv + ["--workers", "0", "--cache", str(tmp_path), "--out", str(tmp_path / "s.json")])
@@ -148,6 +149,21 @@ def test_cli_sweep_writes_the_study(tmp_path, capsys):
     from trailersim.design.studies import load
     s = load(out)
     assert s["kind"] == "sweep" and len(s["history"]) == 3 and s["paper"]["objective"] == 1000.0
+
+
+def test_cli_sweep_around_the_best_design_of_another_study(tmp_path, capsys):
+    from trailersim.design.studies import load, save
+
+    base = M.PAPER.replace(N=5.0, r_w=0.2)
+    save({"best": {"design": base.as_dict()}}, tmp_path / "opt.json")
+    out = tmp_path / "sweep.json"
+    rc = main(["sweep", "--grid", "2", "--variables", "P_max", "--bounds", "P_max=90e3:120e3",
+               "--base", str(tmp_path / "opt.json"), "--plan", "quick", "--stop-cap", "12.5",
+               "--workers", "0", "--no-progress", "--cache", str(tmp_path / "c"), "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    swept = [r["design"] for r in load(out)["history"] if r["tag"] == "grid"]
+    assert [d["P_max"] for d in swept] == [90e3, 120e3]
+    assert all(d["N"] == 5.0 and d["r_w"] == 0.2 and d["L"] == M.PAPER.L for d in swept)
 
 
 def test_report_section_reads_the_saved_study(tmp_path, monkeypatch):

@@ -42,6 +42,9 @@ def _common(p: argparse.ArgumentParser):
                    help=f"design variables to vary (default all: {','.join(M.VARIABLES)})")
     g.add_argument("--bounds", action="append", default=[], metavar="VAR=LO:HI",
                    help="bounds of a variable in SI units (repeatable), e.g. P_max=40e3:150e3")
+    g.add_argument("--base", default=None, metavar="STUDY.json",
+                   help="the variables not in --variables at the best design of this study file "
+                        "(default: the paper's design), e.g. a sweep around an optimum")
     t = p.add_argument_group("targets (the constraints)")
     d = P.Targets()
     t.add_argument("--within", type=float, default=d.within, help=f"0-60 ≤ car alone + this [s] (default {d.within})")
@@ -133,13 +136,28 @@ def _study(args):
     tg = P.Targets(within=args.within, F_max=args.F_max, soc_min=args.soc_min,
                    distance=args.distance * 1e3, v_crit=args.v_crit, volume=args.volume,
                    deck=not args.no_deck)
+    base = _base(args.base)
     for note in ev.skipped:
         print(f"note: {note}", file=sys.stderr)
     try:
         ex = make_executor(args.scheduler, args.workers, progress=not args.no_progress)
     except (ConnectionError, OSError) as e:
         raise UsageError(str(e)) from None
-    return Study(ev, ex, tg, variables=variables, bounds=bounds)
+    return Study(ev, ex, tg, variables=variables, bounds=bounds, base=base)
+
+
+def _base(path) -> M.Design:
+    if path is None:
+        return M.PAPER
+    from .studies import load
+
+    try:
+        best = load(path).get("best")
+    except (OSError, ValueError) as e:
+        raise UsageError(f"--base {path}: cannot read the study file ({e})") from None
+    if not best:
+        raise UsageError(f"--base {path}: the study has no design that meets every constraint")
+    return M.Design(**best["design"])
 
 
 def print_record(rec, label: str, out=None):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -227,8 +228,24 @@ def _run_quiet(job: dict):
     return res
 
 
+def _cpu() -> tuple[float, float]:
+    """CPU seconds of this process and of its finished children (the native master's)."""
+    t = os.times()
+    return t.user + t.system, t.children_user + t.children_system
+
+
 def run_job(job: dict) -> dict:
-    """Run one job (no cache) and return its figures (SI units)."""
+    """Run one job (no cache) and return its figures (SI units), with what it cost: wall
+    ``wall_job``, CPU of this process ``cpu_python`` and of the child processes ``cpu_children``
+    (bench_sizing.py's breakdown; CPU, so another process' load does not count)."""
+    t0, c0 = time.perf_counter(), _cpu()
+    f = _run_job(job)
+    c1 = _cpu()
+    f.update(wall_job=time.perf_counter() - t0, cpu_python=c1[0] - c0[0], cpu_children=c1[1] - c0[1])
+    return f
+
+
+def _run_job(job: dict) -> dict:
     t0 = time.perf_counter()
     if job["kind"] == "stability":
         f = _stability_figures(job)
@@ -237,6 +254,8 @@ def run_job(job: dict) -> dict:
     res = _run_quiet(job)
     f: dict = {"t_end": float(res.time[-1]), "steps": int(res.steps), "wall": res.wall_time,
                "nan": sorted(res.has_nan())}
+    if "loop_cpu" in res.meta:       # the native master: its loop's CPU time, its process' wall
+        f["loop_cpu"], f["wall_process"] = res.meta["loop_cpu"], res.meta["wall_process"]
     if job["kind"] == "cycle":
         f.update(_cycle_figures(res, job))
         return f

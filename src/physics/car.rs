@@ -7,13 +7,12 @@
 //! with sub-steps of at most `h_int` ([`super::solver`]).
 
 use nalgebra::SVector;
-use serde::{Deserialize, Serialize};
 
 use super::planar::{
-    axis_point, axle_lateral_forces, brake_force, check_finite, check_step, grade_sin_cos, Frame,
-    RoadLoad,
+    advance, axis_point, axle_lateral_forces, brake_force, check_finite, check_step, grade_sin_cos,
+    planar_outputs, Frame, PlanarState, RoadLoad,
 };
-use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps, Rhs};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, Rhs};
 use super::{require, NonFinite, ParamError};
 
 crate::declare! {
@@ -113,23 +112,12 @@ impl CarParams {
     }
 }
 
-/// State of the car.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CarState {
-    /// ground X of the CG, m
-    pub x: f64,
-    /// ground Y of the CG, m
-    pub y: f64,
-    /// yaw ψ, rad (continuous, not wrapped)
-    pub psi: f64,
-    /// body-frame forward velocity, m/s
-    pub u: f64,
-    /// body-frame lateral velocity, m/s
-    pub v: f64,
-    /// yaw rate, rad/s
-    pub r: f64,
-    /// driver integral ∫(v_ref − u) dt, m
-    pub int_err: f64,
+super::planar::planar_state! {
+    /// State of the car.
+    CarState[7] {
+        /// driver integral ∫(v_ref − u) dt, m
+        int_err,
+    }
 }
 
 impl CarState {
@@ -137,39 +125,7 @@ impl CarState {
     /// speed loop is the parameter `F_trac0` (F_cmd = F_trac0 at v_ref = u), so that a master
     /// starting in steady cruise sets F_trac0 = road load instead of touching the integral.
     pub fn initial(p: &CarParams) -> Self {
-        CarState {
-            x: p.x0,
-            y: p.y0,
-            psi: p.psi0,
-            u: p.v0,
-            v: 0.0,
-            r: 0.0,
-            int_err: 0.0,
-        }
-    }
-
-    fn to_vector(self) -> SVector<f64, 7> {
-        SVector::<f64, 7>::from([
-            self.x,
-            self.y,
-            self.psi,
-            self.u,
-            self.v,
-            self.r,
-            self.int_err,
-        ])
-    }
-
-    fn from_vector(s: &SVector<f64, 7>) -> Self {
-        CarState {
-            x: s[0],
-            y: s[1],
-            psi: s[2],
-            u: s[3],
-            v: s[4],
-            r: s[5],
-            int_err: s[6],
-        }
+        Self::at_pose(p.x0, p.y0, p.psi0, p.v0)
     }
 }
 
@@ -477,17 +433,8 @@ pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarSta
         &[u.delta, u.v_ref, u.f_hitch_x, u.f_hitch_y],
     )?;
     let k = Held::new(p, u);
-    let n = substeps(h, p.h_int);
-    let mut s = x.to_vector();
-    if n > 0 {
-        let hs = h / n as f64;
-        let mut c = clip_at(p, &k, &s);
-        for _ in 0..n {
-            (s, c) = substep(p, &k, &s, c, hs);
-        }
-    }
-    check_finite(&["x", "y", "psi", "vx", "vy", "r", "int_err"], s.as_ref())?;
-    Ok(CarState::from_vector(&s))
+    let first = |s: &SVector<f64, 7>| clip_at(p, &k, s);
+    advance(x, h, p.h_int, first, |s, c, hs| substep(p, &k, s, c, hs))
 }
 
 /// The time derivative ẋ of the car's state at `x` with inputs `u` (the right-hand side of §1
@@ -511,13 +458,7 @@ pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
     let k = Held::new(p, u);
     let (d, f_trac) = rhs(p, &k, &k.frame(x.psi), &x.to_vector(), None);
     let ball = axis_point((x.x, x.y), (d[0], d[1]), x.psi, x.r, -p.c_h);
-    CarOutputs {
-        x: x.x,
-        y: x.y,
-        psi: x.psi,
-        vx: x.u,
-        vy: x.v,
-        r: x.r,
+    planar_outputs!(CarOutputs from x {
         hitch_x: ball.x,
         hitch_y: ball.y,
         hitch_vx: ball.vx,
@@ -525,7 +466,7 @@ pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
         speed: x.u.hypot(x.v),
         f_trac,
         ax: d[3],
-    }
+    })
 }
 
 #[cfg(test)]

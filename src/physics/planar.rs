@@ -3,13 +3,131 @@
 //! Both are 3-DOF bodies (u, v, r in body axes) plus a ground pose (X, Y, ψ), on two linear
 //! axles with the slip-angle regularisation and low-speed fade of §1, pulled by the hitch force
 //! given in the ground frame, against the same road load. What lives here is what the two
-//! models share to the letter; each model's own u̇, v̇, ṙ sums stay in its own file.
+//! models share to the letter (the state's pose and velocity fields, the sub-step loop of a
+//! step, the pose outputs, the axle and road forces); each model's own u̇, v̇, ṙ sums stay in its
+//! own file.
 //!
 //! Every floating-point expression keeps the operation order the models had when they were
 //! written out separately, so that their trajectories are bit-for-bit the same.
 
-use super::solver::{all_finite, fmax, fmin, sin_cos, tanh_fast, SinCosNear};
+use nalgebra::SVector;
+
+use super::solver::{all_finite, fmax, fmin, sin_cos, substeps, tanh_fast, SinCosNear};
 use super::{finite, NonFinite, G};
+
+/// The state of a planar body as the RK4 integration sees it: the ground pose (X, Y, ψ) and
+/// the body-frame velocities (u, v, r) of spec §1 and §2, then the model's own states, in
+/// that order. `planar_state!` defines such a state; [`advance`] integrates it.
+pub trait PlanarState<const N: usize>: Copy {
+    /// The name of each entry in a step's error (`NonFinite`): the pose and the velocities by
+    /// their FMI output names (`vx`, `vy` for u, v), the model's own states by their fields.
+    const NAMES: [&'static str; N];
+    /// The state as the RK4 vector.
+    fn to_vector(self) -> SVector<f64, N>;
+    /// The state from the RK4 vector.
+    fn from_vector(s: &SVector<f64, N>) -> Self;
+}
+
+/// Defines a planar body's state struct: the pose and velocity fields x, y, psi, u, v, r
+/// (the same for the car and the trailer) followed by the model's own `f64` states, with
+/// `at_pose` and [`PlanarState`]. The fields stay flat, so the serialised FMU state and the
+/// names a restored state's error gives are those of a hand-written struct.
+///
+/// `planar_state! { /// doc
+///     CarState[7] { /// doc
+///         int_err } }`: the name, the vector length (6 + own states) and the own states.
+macro_rules! planar_state {
+    ($(#[$attr:meta])* $name:ident[$n:literal] { $($(#[$own_attr:meta])* $own:ident),* $(,)? }) => {
+        $(#[$attr])*
+        #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+        pub struct $name {
+            /// ground X of the CG, m
+            pub x: f64,
+            /// ground Y of the CG, m
+            pub y: f64,
+            /// yaw ψ, rad (continuous, not wrapped)
+            pub psi: f64,
+            /// body-frame forward velocity, m/s
+            pub u: f64,
+            /// body-frame lateral velocity, m/s
+            pub v: f64,
+            /// yaw rate, rad/s
+            pub r: f64,
+            $($(#[$own_attr])* pub $own: f64,)*
+        }
+
+        impl $name {
+            /// At the pose (x, y, ψ) moving straight ahead at u: v = r = 0 and every own
+            /// state 0.
+            pub fn at_pose(x: f64, y: f64, psi: f64, u: f64) -> Self {
+                $name { x, y, psi, u, v: 0.0, r: 0.0, $($own: 0.0,)* }
+            }
+        }
+
+        impl $crate::physics::planar::PlanarState<$n> for $name {
+            const NAMES: [&'static str; $n] =
+                ["x", "y", "psi", "vx", "vy", "r", $(stringify!($own)),*];
+
+            #[inline]
+            fn to_vector(self) -> nalgebra::SVector<f64, $n> {
+                nalgebra::SVector::<f64, $n>::from([
+                    self.x, self.y, self.psi, self.u, self.v, self.r, $(self.$own),*
+                ])
+            }
+
+            #[inline]
+            fn from_vector(s: &nalgebra::SVector<f64, $n>) -> Self {
+                let [x, y, psi, u, v, r, $($own),*]: [f64; $n] = (*s).into();
+                $name { x, y, psi, u, v, r, $($own),* }
+            }
+        }
+    };
+}
+pub(super) use planar_state;
+
+/// A model's outputs struct whose pose and velocity outputs are those of state `s` (spec §5:
+/// `x`, `y`, `psi`, and `vx`, `vy`, `r` the body-frame u, v, r), the rest as given:
+/// `planar_outputs!(CarOutputs from s { hitch_x: …, … })`.
+macro_rules! planar_outputs {
+    ($outputs:ident from $s:ident { $($rest:tt)* }) => {
+        $outputs {
+            x: $s.x,
+            y: $s.y,
+            psi: $s.psi,
+            vx: $s.u,
+            vy: $s.v,
+            r: $s.r,
+            $($rest)*
+        }
+    };
+}
+pub(super) use planar_outputs;
+
+/// Advances a planar body by `h` with its inputs held (spec §1, §2): `ceil(h/h_int)` equal
+/// sub-steps landing exactly on t + h ([`substeps`]), each `substep(s, carry, hs)` from `s`
+/// with what the model carries from one sub-step to the next (the car: its driver branch,
+/// `start` gives the first; the trailer: nothing), then the finiteness check of the result,
+/// naming the first offending state ([`PlanarState::NAMES`]). Never touches `x`.
+#[inline(always)]
+pub(super) fn advance<S: PlanarState<N>, const N: usize, C>(
+    x: &S,
+    h: f64,
+    h_int: f64,
+    start: impl FnOnce(&SVector<f64, N>) -> C,
+    mut substep: impl FnMut(&SVector<f64, N>, C, f64) -> (SVector<f64, N>, C),
+) -> Result<S, NonFinite> {
+    let n = substeps(h, h_int);
+    let mut s = x.to_vector();
+    if n > 0 {
+        let hs = h / n as f64;
+        let mut c = start(&s);
+        for _ in 0..n {
+            (s, c) = substep(&s, c, hs);
+        }
+    }
+    check_finite(&S::NAMES, &s.data.0[0])?;
+    Ok(S::from_vector(&s))
+}
 
 /// Speed scale of the rolling-resistance sign smoothing `tanh(u / 0.1)`, m/s (§1, §2).
 pub const U_RR: f64 = 0.1;

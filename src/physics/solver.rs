@@ -255,8 +255,8 @@ mod tests {
     use super::*;
     use nalgebra::{Vector1, Vector2};
 
-    /// RK4 over `h` in `substeps(h, h_max)` equal sub-steps, the pattern car and trailer inline
-    /// (test helper: production code calls [`substeps`] and [`rk4_step`] directly).
+    /// RK4 over `h` in `substeps(h, h_max)` equal sub-steps, the loop of `planar::advance`
+    /// (test helper: the car and the trailer step through `advance`).
     #[inline]
     fn rk4_substeps<const N: usize, F: Rhs<N>>(
         x: SVector<f64, N>,

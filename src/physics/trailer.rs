@@ -7,13 +7,12 @@
 //! with sub-steps of at most `h_int` ([`super::solver`]).
 
 use nalgebra::SVector;
-use serde::{Deserialize, Serialize};
 
 use super::planar::{
-    axis_point, axle_lateral_forces, brake_force, check_finite, check_step, grade_sin_cos, Frame,
-    RoadLoad,
+    advance, axis_point, axle_lateral_forces, brake_force, check_finite, check_step, grade_sin_cos,
+    planar_outputs, Frame, PlanarState, RoadLoad,
 };
-use super::solver::{fmax, fmin, rk4_step, sin_cos, substeps, Rhs};
+use super::solver::{fmax, fmin, rk4_step, sin_cos, Rhs};
 use super::{require, NonFinite, ParamError, G};
 
 crate::declare! {
@@ -125,49 +124,15 @@ fn aero_factor(p: &TrailerParams) -> f64 {
     0.5 * p.rho * p.cd * p.area
 }
 
-/// State of the trailer.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrailerState {
-    /// ground X of the CG, m
-    pub x: f64,
-    /// ground Y of the CG, m
-    pub y: f64,
-    /// yaw ψ, rad (continuous, not wrapped)
-    pub psi: f64,
-    /// body-frame forward velocity, m/s
-    pub u: f64,
-    /// body-frame lateral velocity, m/s
-    pub v: f64,
-    /// yaw rate, rad/s
-    pub r: f64,
+super::planar::planar_state! {
+    /// State of the trailer.
+    TrailerState[6] {}
 }
 
 impl TrailerState {
     /// Pose (x0, y0, psi0), u = v0, v = r = 0.
     pub fn initial(p: &TrailerParams) -> Self {
-        TrailerState {
-            x: p.x0,
-            y: p.y0,
-            psi: p.psi0,
-            u: p.v0,
-            v: 0.0,
-            r: 0.0,
-        }
-    }
-
-    fn to_vector(self) -> SVector<f64, 6> {
-        SVector::<f64, 6>::from([self.x, self.y, self.psi, self.u, self.v, self.r])
-    }
-
-    fn from_vector(s: &SVector<f64, 6>) -> Self {
-        TrailerState {
-            x: s[0],
-            y: s[1],
-            psi: s[2],
-            u: s[3],
-            v: s[4],
-            r: s[5],
-        }
+        Self::at_pose(p.x0, p.y0, p.psi0, p.v0)
     }
 }
 
@@ -367,24 +332,20 @@ pub fn step(
         ],
     )?;
     let k = Held::new(p, u);
-    let n = substeps(h, p.h_int);
-    let mut s = x.to_vector();
-    if n > 0 {
-        let hs = h / n as f64;
-        for _ in 0..n {
-            s = rk4_step(
-                &s,
-                hs,
-                &SubStep {
-                    p,
-                    k: &k,
-                    fr: k.frame(s[2]),
-                },
-            );
-        }
-    }
-    check_finite(&["x", "y", "psi", "vx", "vy", "r"], s.as_ref())?;
-    Ok(TrailerState::from_vector(&s))
+    advance(
+        x,
+        h,
+        p.h_int,
+        |_| (),
+        |s, (), hs| {
+            let sub = SubStep {
+                p,
+                k: &k,
+                fr: k.frame(s[2]),
+            };
+            (rk4_step(s, hs, &sub), ())
+        },
+    )
 }
 
 /// The time derivative ẋ of the trailer's state at `x` with inputs `u` (the right-hand side
@@ -405,13 +366,7 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
     let k = Held::new(p, u);
     let e = rhs(p, &k, &k.frame(x.psi), &x.to_vector());
     let tongue = axis_point((x.x, x.y), (e.ds[0], e.ds[1]), x.psi, x.r, p.a + p.f);
-    TrailerOutputs {
-        x: x.x,
-        y: x.y,
-        psi: x.psi,
-        vx: x.u,
-        vy: x.v,
-        r: x.r,
+    planar_outputs!(TrailerOutputs from x {
         tongue_x: tongue.x,
         tongue_y: tongue.y,
         tongue_vx: tongue.vx,
@@ -422,7 +377,7 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
         f_drive_max: drive_max(p, &k, e.f_rr),
         ax: e.ds[3],
         f_brake: e.f_b,
-    }
+    })
 }
 
 #[cfg(test)]

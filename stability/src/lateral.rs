@@ -149,13 +149,9 @@ pub fn car_alone(p: &CarParams, u: f64) -> Result<CarAlone, String> {
     p.f_trac0 = p.road_load(u);
     let f = |z: &[f64; 3]| {
         let x = CarState {
-            x: 0.0,
-            y: 0.0,
-            psi: 0.0,
-            u,
             v: z[0],
             r: z[1],
-            int_err: 0.0,
+            ..CarState::at_pose(0.0, 0.0, 0.0, u)
         };
         let i = CarInputs {
             delta: z[2],

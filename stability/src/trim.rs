@@ -82,23 +82,8 @@ pub fn trim_with(cfg: &Config, u0: f64, master: Master) -> Result<Trim, String> 
     hitch.tau_cmd = tau;
     hitch.e_prev = f_ax + c.hitch.bias;
     let mut base = Point {
-        car: CarState {
-            x: 0.0,
-            y: 0.0,
-            psi: 0.0,
-            u: u0,
-            v: 0.0,
-            r: 0.0,
-            int_err: 0.0,
-        },
-        trailer: TrailerState {
-            x: -geom,
-            y: 0.0,
-            psi: 0.0,
-            u: u0,
-            v: 0.0,
-            r: 0.0,
-        },
+        car: CarState::at_pose(0.0, 0.0, 0.0, u0),
+        trailer: TrailerState::at_pose(-geom, 0.0, 0.0, u0),
         hitch,
         motor: relaxed,
         t: hitch.t_start + SAMPLES_BEFORE as f64 * c.hitch.t_s,

@@ -279,6 +279,9 @@ def test_cycle_figures_from_the_short_record_equal_the_full_records_to_the_bit(e
     (job,) = [j for j in E.Evaluator(plan).jobs(d) if j["kind"] == "cycle"]
     assert job["record"] == E.RECORD["cycle"] and len(job["record"]) < len(cycles.RECORD)
     short = E.run_job(job)
+    E._BANDS.pop(job["scenario"], None)
+    fresh = E.run_job(job)                  # the trace's band computed anew, then kept
+    again = E.run_job({**job, "overrides": {**job["overrides"], "motor.P_max": 95e3}})
     res = S.run(job["scenario"], **E._run_kwargs({**job, "record": list(cycles.RECORD)}))
     params = {**load_system().start_parameters(), **job["overrides"]}
     params["hitch.r_w"] = params["trailer.r_w"]
@@ -286,5 +289,11 @@ def test_cycle_figures_from_the_short_record_equal_the_full_records_to_the_bit(e
     full = {"distance": m["distance"], "battery_J": m["energy"]["battery"], "soc_end": m["soc_end"],
             "range_m": m["range_m"], "max_abs_F": m["F_axial_max"], "trace_max_err": m["max_err"],
             "trace_rms_err": m["rms_err"], "trace_share_outside": m["share_outside"]}
-    assert {k: short[k] for k in full} == full
+    assert {k: short[k] for k in full} == full == {k: fresh[k] for k in full}
+    # another design on the same cycle, the band from the memo: as cycle_metrics gives it too
+    res2 = S.run(job["scenario"], **E._run_kwargs({**job, "record": list(cycles.RECORD),
+                                                   "overrides": {**job["overrides"], "motor.P_max": 95e3}}))
+    m2 = cycles.trace_miss(S.scenario_trace(S.load_scenario(job["scenario"])), res2.time, res2["car.vx"])
+    assert (again["trace_max_err"], again["trace_rms_err"], again["trace_share_outside"]) == \
+        (m2["max_err"], m2["rms_err"], m2["share_outside"])
     assert short["steps"] == int(res.steps) and short["distance"] > 20.0

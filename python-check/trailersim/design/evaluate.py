@@ -165,18 +165,42 @@ def _run_kwargs(job: dict) -> dict:
     return kw
 
 
+_BANDS: dict = {}       # scenario -> (t, v_ref(t), band high, band low, diff(t), its sum)
+
+
+def _trace_miss(scenario: str, t: np.ndarray, v: np.ndarray) -> dict:
+    """:func:`trailersim.cycles.trace_miss`, the same operations on the same arrays, with the
+    trace's side kept per worker process: v_ref(t) and the EPA band depend only on the cycle
+    and the time grid, which every run of a cycle shares (their window extrema were ≈ 0.65 s
+    CPU of a design's 1.1 s of Python)."""
+    from .. import cycles      # issue 10's module: present whenever a cycle scenario is
+
+    b = _BANDS.get(scenario)
+    if b is None or not np.array_equal(b[0], t):
+        trace = S.scenario_trace(S.load_scenario(scenario))
+        vmax, vmin = cycles._window_extrema(trace.time, trace.speed, t, cycles.EPA_TIME_TOL)
+        dt = np.diff(t)
+        b = _BANDS[scenario] = (t.copy(), trace.v_ref(t), vmax + cycles.EPA_SPEED_TOL,
+                                vmin - cycles.EPA_SPEED_TOL, dt, np.sum(dt))
+    _, vref, hi, lo, dt, sum_dt = b
+    e = v - vref
+    out = (v > hi) | (v < lo)
+    share = float(np.sum(out[1:] * dt) / sum_dt) if len(dt) else 0.0
+    return {"max_err": float(np.max(np.abs(e))), "rms_err": float(np.sqrt(np.mean(e ** 2))),
+            "share_outside": share}
+
+
 def _cycle_figures(res, job: dict) -> dict:
     """The sizing's figures of a run on a drive cycle, each by the formula of
     :func:`trailersim.cycles.cycle_metrics` (spec §8.4), from :data:`RECORD` ``["cycle"]``."""
-    from .. import cycles      # issue 10's module: present whenever a cycle scenario is
+    from .. import cycles
 
-    trace = S.scenario_trace(S.load_scenario(job["scenario"]))
     t, x, v = res.time, res["car.x"], res["car.vx"]
     dist = float(x[-1] - x[0])
     soc = res["motor.soc"]
     soc0, soc_end = float(soc[0]), float(soc[-1])
     e = res["motor.E_elec"]
-    miss = cycles.trace_miss(trace, t, v)
+    miss = _trace_miss(job["scenario"], t, v)
     return {"distance": dist, "battery_J": float(e[-1] - e[0]), "soc_end": soc_end,
             "range_m": cycles.extrapolated_range(dist, soc0, soc_end),
             "max_abs_F": float(np.max(np.abs(res["hitch.F_axial"]))),

@@ -63,9 +63,14 @@ class DaskExecutor:
                 raise ConnectionError(f"--scheduler {scheduler}: cannot connect ({e})") from None
             self.name = f"Dask scheduler {scheduler}"
         else:
+            import dask
+
             n = n_workers or os.cpu_count() or 1
-            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=40)
+            # no statistical profiler in the workers (it feeds the dashboard, which is off):
+            # sampling every 10 ms cost ≈ 0.4 s CPU per 10 native runs (bench_sizing.py)
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=40)
             self.client = Client(self.cluster)
             self.name = f"Dask LocalCluster, {n} worker process(es)"
 

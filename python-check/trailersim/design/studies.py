@@ -301,21 +301,7 @@ class Study:
         return min(ok, key=lambda r: r["objective"]) if ok else None
 
     def pareto(self, recs=None) -> list[dict]:
-        """Non-dominated (added mass ↓, 0–60 time ↓) among the designs meeting every
-        constraint except the 0–60 one (that is the second objective)."""
-        pts = []
-        for r in (self.history if recs is None else recs):
-            m = {k: v for k, v in r["margins"].items() if k != "0-60"}
-            if "0-60" in r["margins"] and P.feasible(m):
-                pts.append(r)
-        pts.sort(key=lambda r: (r["objective"], r["margins"]["0-60"]["value"]))
-        front, best_t = [], math.inf
-        for r in pts:
-            t = r["margins"]["0-60"]["value"]
-            if t < best_t:
-                front.append(r)
-                best_t = t
-        return front
+        return pareto_front(self.history if recs is None else recs)
 
     def convergence(self) -> list[dict]:
         out, best = [], math.inf
@@ -336,6 +322,26 @@ class Study:
                 "paper": self.memo.get(tuple(M.to_vector(M.PAPER))),
                 "best": self.best(), "pareto": self.pareto(), "convergence": self.convergence(),
                 "history": self.history, **(extra or {})}
+
+
+def pareto_front(recs) -> list[dict]:
+    """Non-dominated (added mass ↓, 0–60 time ↓) among the designs meeting every constraint
+    except the 0–60 one (that is the second objective); a design seen twice counts once."""
+    pts, seen = [], set()
+    for r in recs:
+        m = {k: v for k, v in r["margins"].items() if k != "0-60"}
+        key = tuple(sorted(r["design"].items()))
+        if "0-60" in r["margins"] and P.feasible(m) and key not in seen:
+            seen.add(key)
+            pts.append(r)
+    pts.sort(key=lambda r: (r["objective"], r["margins"]["0-60"]["value"]))
+    front, best_t = [], math.inf
+    for r in pts:
+        t = r["margins"]["0-60"]["value"]
+        if t < best_t:
+            front.append(r)
+            best_t = t
+    return front
 
 
 def _slim(derived: dict) -> dict:

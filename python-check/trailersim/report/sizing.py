@@ -60,38 +60,53 @@ def comparison_table(paper: dict | None, best: dict | None, verified: dict | Non
 
 
 def pareto_plot(studies: dict, path: Path) -> Path | None:
+    """Added mass against the loaded 0–60 time of every design the studies evaluated, the
+    front across them; beside it the same zoomed on the front (an optimum's neighbourhood is
+    a few kg and tenths of a second wide)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..design.studies import pareto_front
+
     pts = [r for s in studies.values() for r in s["history"] if "0-60" in r["margins"]]
     if not pts:
         return None
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=100)
-    for feas, style in ((False, dict(c="0.7", marker="x", label="violates a constraint other than 0–60")),
-                        (True, dict(c="tab:blue", marker="o", label="meets the others"))):
-        sel = [r for r in pts if all(c["margin"] >= 0 for k, c in r["margins"].items() if k != "0-60") == feas]
-        if sel:
-            ax.scatter([r["objective"] for r in sel], [r["margins"]["0-60"]["value"] for r in sel],
-                       s=18, **style)
-    fr = sorted((r for s in studies.values() for r in s.get("pareto", [])), key=lambda r: r["objective"])
-    if fr:
-        ax.plot([r["objective"] for r in fr], [r["margins"]["0-60"]["value"] for r in fr], "-o",
-                color="tab:red", ms=5, label="Pareto front")
+    fr = pareto_front(r for s in studies.values() for r in s["history"])   # across the studies
+    paper = next((s["paper"] for s in studies.values() if s.get("paper")), None)
     limit = next(iter(pts))["margins"]["0-60"]["limit"]
-    ax.axhline(limit, color="k", ls=":", lw=1, label=f"target {limit:.2f} s (car alone + margin)")
-    for s in studies.values():
-        if s.get("paper"):
-            ax.scatter([s["paper"]["objective"]], [s["paper"]["margins"]["0-60"]["value"]], marker="*",
+    fig, axes = plt.subplots(1, 2 if fr else 1, figsize=(11 if fr else 7, 4.5), dpi=100, squeeze=False)
+    for ax in axes[0]:
+        for feas, style in ((False, dict(c="0.7", marker="x", label="violates a constraint other than 0–60")),
+                            (True, dict(c="tab:blue", marker="o", label="meets the others"))):
+            sel = [r for r in pts if all(c["margin"] >= 0 for k, c in r["margins"].items() if k != "0-60") == feas]
+            if sel:
+                ax.scatter([r["objective"] for r in sel], [r["margins"]["0-60"]["value"] for r in sel],
+                           s=18, **style)
+        if fr:
+            ax.plot([r["objective"] for r in fr], [r["margins"]["0-60"]["value"] for r in fr], "-o",
+                    color="tab:red", ms=5, label="Pareto front")
+        ax.axhline(limit, color="k", ls=":", lw=1, label=f"target {limit:.2f} s (car alone + margin)")
+        if paper:
+            ax.scatter([paper["objective"]], [paper["margins"]["0-60"]["value"]], marker="*",
                        s=160, c="tab:orange", zorder=5, label="paper's design")
-            break
-    ax.set_xlabel("added mass (trailer without payload) [kg]")
-    ax.set_ylabel("0–60 mph time, loaded [s]")
-    ax.grid(alpha=0.3)
-    h, lab = ax.get_legend_handles_labels()
+        ax.set_xlabel("added mass (trailer without payload) [kg]")
+        ax.set_ylabel("0–60 mph time, loaded [s]")
+        ax.grid(alpha=0.3)
+    h, lab = axes[0][0].get_legend_handles_labels()
     uniq = dict(zip(lab, h))
-    ax.legend(uniq.values(), uniq.keys(), fontsize=8)
+    axes[0][0].legend(uniq.values(), uniq.keys(), fontsize=8)
+    if fr:
+        zoom = axes[0][1]
+        m = [r["objective"] for r in fr]
+        t = [r["margins"]["0-60"]["value"] for r in fr]
+        dm = max(max(m) - min(m), 10.0)
+        zoom.set_xlim(min(m) - 0.15 * dm, max(m) + 0.15 * dm)
+        lo, hi = min(t), max(max(t), limit)
+        dt = max(hi - lo, 0.1)
+        zoom.set_ylim(lo - 0.15 * dt, hi + 0.15 * dt)
+        zoom.set_title("near the front", fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

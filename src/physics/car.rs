@@ -114,18 +114,11 @@ impl CarParams {
 
 super::planar::planar_state! {
     /// State of the car.
-    CarState[7] {
-        /// driver integral ∫(v_ref − u) dt, m
+    CarState[7] for CarParams {
+        /// driver integral ∫(v_ref − u) dt, m; it starts at 0: the trim of the speed loop is
+        /// the parameter `F_trac0` (F_cmd = F_trac0 at v_ref = u), so that a master starting
+        /// in steady cruise sets F_trac0 = road load instead of touching the integral
         int_err,
-    }
-}
-
-impl CarState {
-    /// Pose (x0, y0, psi0), u = v0, v = r = 0, and the driver integral at 0: the trim of the
-    /// speed loop is the parameter `F_trac0` (F_cmd = F_trac0 at v_ref = u), so that a master
-    /// starting in steady cruise sets F_trac0 = road load instead of touching the integral.
-    pub fn initial(p: &CarParams) -> Self {
-        Self::at_pose(p.x0, p.y0, p.psi0, p.v0)
     }
 }
 

@@ -30,14 +30,17 @@ pub trait PlanarState<const N: usize>: Copy {
 
 /// Defines a planar body's state struct: the pose and velocity fields x, y, psi, u, v, r
 /// (the same for the car and the trailer) followed by the model's own `f64` states, with
-/// `at_pose` and [`PlanarState`]. The fields stay flat, so the serialised FMU state and the
-/// names a restored state's error gives are those of a hand-written struct.
+/// `initial`, `at_pose` and [`PlanarState`]. The fields stay flat, so the serialised FMU
+/// state and the names a restored state's error gives are those of a hand-written struct.
 ///
 /// `planar_state! { /// doc
-///     CarState[7] { /// doc
-///         int_err } }`: the name, the vector length (6 + own states) and the own states.
+///     CarState[7] for CarParams { /// doc
+///         int_err } }`: the name, the vector length (6 + own states), the parameters whose
+/// `x0`, `y0`, `psi0`, `v0` give the initial state, and the own states.
 macro_rules! planar_state {
-    ($(#[$attr:meta])* $name:ident[$n:literal] { $($(#[$own_attr:meta])* $own:ident),* $(,)? }) => {
+    ($(#[$attr:meta])* $name:ident[$n:literal] for $params:ty {
+        $($(#[$own_attr:meta])* $own:ident),* $(,)?
+    }) => {
         $(#[$attr])*
         #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
         pub struct $name {
@@ -57,6 +60,12 @@ macro_rules! planar_state {
         }
 
         impl $name {
+            /// The initial state of spec §1/§2: the pose (x0, y0, psi0) moving straight
+            /// ahead at u = v0 ([`Self::at_pose`]).
+            pub fn initial(p: &$params) -> Self {
+                Self::at_pose(p.x0, p.y0, p.psi0, p.v0)
+            }
+
             /// At the pose (x, y, ψ) moving straight ahead at u: v = r = 0 and every own
             /// state 0.
             pub fn at_pose(x: f64, y: f64, psi: f64, u: f64) -> Self {
@@ -353,6 +362,9 @@ pub fn brake_force(b: f64, m: f64, u: f64, f_ext: f64) -> f64 {
 /// Helpers of the car's and the trailer's tests.
 #[cfg(test)]
 pub(super) mod testing {
+    use super::PlanarState;
+    use crate::physics::NonFinite;
+
     /// `s0` advanced by `round(t_end / h)` calls of `step(s, h)`.
     pub fn run<S>(s0: S, h: f64, t_end: f64, mut step: impl FnMut(&S, f64) -> S) -> S {
         let n = (t_end / h).round() as usize;
@@ -380,22 +392,148 @@ pub(super) mod testing {
         worst
     }
 
-    /// `run_at(h)` is the final [X, Y, ψ, u, r] of the same run at communication step h:
-    /// 0.1 ms, 1 ms and 10 ms (h_int = 1 ms) must agree; 1 ms and 10 ms both use 1 ms
-    /// sub-steps, so they are identical up to rounding.
-    pub fn assert_converges_in_the_communication_step(
-        name: &str,
-        run_at: impl Fn(f64) -> [f64; 5],
-    ) {
-        let (a, b, c) = (run_at(1e-4), run_at(1e-3), run_at(1e-2));
-        let d_ab = distance((a[0], a[1]), (b[0], b[1]));
-        let d_bc = distance((b[0], b[1]), (c[0], c[1]));
-        eprintln!("{name} h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m");
-        assert!(d_ab < 1e-7, "{d_ab}");
-        assert!(d_bc < 1e-9, "{d_bc}");
-        assert!(
-            (a[2] - b[2]).abs() < 1e-9 && (a[3] - b[3]).abs() < 1e-8 && (a[4] - b[4]).abs() < 1e-8
-        );
+    /// The ground position (X, Y) of a planar state.
+    pub fn position<S: PlanarState<N>, const N: usize>(s: S) -> (f64, f64) {
+        let v = s.to_vector();
+        (v[0], v[1])
+    }
+
+    /// A planar model as its tests drive it: the car's or the trailer's `initial` and `step`,
+    /// and its default internal step.
+    pub struct Model<P, I, S> {
+        name: &'static str,
+        initial: fn(&P) -> S,
+        step: fn(&P, &S, &I, f64) -> Result<S, NonFinite>,
+        h_int_default: f64,
+    }
+
+    impl<P, I, S> Model<P, I, S> {
+        /// The model `name` with its `initial`, `step` and default h_int.
+        pub const fn new(
+            name: &'static str,
+            initial: fn(&P) -> S,
+            step: fn(&P, &S, &I, f64) -> Result<S, NonFinite>,
+            h_int_default: f64,
+        ) -> Self {
+            Model {
+                name,
+                initial,
+                step,
+                h_int_default,
+            }
+        }
+    }
+
+    impl<P, I, S: Copy + PartialEq + std::fmt::Debug> Model<P, I, S> {
+        /// `s0` advanced over `t_end` in steps of `h` with the inputs `i` held.
+        pub fn run(&self, p: &P, s0: S, i: &I, h: f64, t_end: f64) -> S {
+            run(s0, h, t_end, |s, h| (self.step)(p, s, i, h).unwrap())
+        }
+
+        /// Two runs advanced side by side over one communication step of 1 ms with the
+        /// inputs `i`, `s[k]` with the parameters `ps[k]`; their positions.
+        pub fn step_pair<const N: usize>(
+            &self,
+            ps: &[P; 2],
+            s: &mut [S; 2],
+            i: &I,
+        ) -> [(f64, f64); 2]
+        where
+            S: PlanarState<N>,
+        {
+            for (s, p) in s.iter_mut().zip(ps) {
+                *s = (self.step)(p, s, i, 1e-3).unwrap();
+            }
+            s.map(position)
+        }
+
+        /// A 5 s run from the initial state with the inputs `i` held, at communication steps
+        /// 0.1 ms, 1 ms and 10 ms (h_int = 1 ms): the final [X, Y, ψ, u, r] must agree; 1 ms
+        /// and 10 ms both use 1 ms sub-steps, so they are identical up to rounding.
+        pub fn assert_converges_in_the_communication_step<const N: usize>(&self, p: &P, i: &I)
+        where
+            S: PlanarState<N>,
+        {
+            let run_at = |h| {
+                let s = self.run(p, (self.initial)(p), i, h, 5.0).to_vector();
+                [s[0], s[1], s[2], s[3], s[5]]
+            };
+            let (a, b, c) = (run_at(1e-4), run_at(1e-3), run_at(1e-2));
+            let d_ab = distance((a[0], a[1]), (b[0], b[1]));
+            let d_bc = distance((b[0], b[1]), (c[0], c[1]));
+            eprintln!("{} h-convergence: |p(0.1 ms) − p(1 ms)| = {d_ab:.3e} m, |p(1 ms) − p(10 ms)| = {d_bc:.3e} m", self.name);
+            assert!(d_ab < 1e-7, "{d_ab}");
+            assert!(d_bc < 1e-9, "{d_bc}");
+            assert!(
+                (a[2] - b[2]).abs() < 1e-9
+                    && (a[3] - b[3]).abs() < 1e-8
+                    && (a[4] - b[4]).abs() < 1e-8
+            );
+        }
+
+        /// The accuracy argument for the default h_int: at 3 and 25 m/s, with inputs
+        /// `inputs(speed, t)` that change every 1 ms communication step, the positions at the
+        /// default and at a 0.1 ms reference (`params(v0, h_int)`) agree to better than 1 µm
+        /// after 10 s (1 µm ≈ 0.2 N in the hitch spring).
+        pub fn assert_h_int_default_is_micrometre_accurate<const N: usize>(
+            &self,
+            params: impl Fn(f64, f64) -> P,
+            inputs: impl Fn(f64, f64) -> I,
+        ) where
+            S: PlanarState<N>,
+        {
+            for speed in [3.0, 25.0] {
+                let ps = [params(speed, 1e-4), params(speed, self.h_int_default)];
+                let mut s = [(self.initial)(&ps[0]), (self.initial)(&ps[1])];
+                let worst = worst_gap(10_000, |t| self.step_pair(&ps, &mut s, &inputs(speed, t)));
+                eprintln!(
+                    "{} h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m",
+                    self.name
+                );
+                assert!(worst < 1e-6, "{speed} m/s: {worst} m");
+            }
+        }
+
+        /// Steps from the initial state of `p` fail naming what is not finite: the input
+        /// `name` of the inputs `bad`; `h` for a NaN or negative step `bad_h`; one of the
+        /// states `states` when the inputs `overflow` blow the state up within 1 s. A step of
+        /// h = 0 is the identity (and no step touches the caller's state).
+        pub fn assert_non_finite_is_named(
+            &self,
+            p: &P,
+            (bad, name): (&I, &str),
+            bad_h: f64,
+            overflow: &I,
+            states: &[&str],
+        ) where
+            I: Default,
+        {
+            let s = (self.initial)(p);
+            let what = |i: &I, h: f64| (self.step)(p, &s, i, h).unwrap_err().what;
+            assert_eq!(what(bad, 1e-3), name);
+            assert_eq!(what(&I::default(), bad_h), "h");
+            let e = what(overflow, 1.0);
+            assert!(states.contains(&e), "{e}");
+            assert_eq!((self.step)(p, &s, &I::default(), 0.0).unwrap(), s);
+        }
+
+        /// Prints the CPU time of one step at h = 1 ms from the initial state (`BENCH_N`
+        /// steps, see [`bench_ns`]).
+        pub fn bench_step<const N: usize>(&self, p: &P, i: &I)
+        where
+            S: PlanarState<N>,
+        {
+            let mut s = (self.initial)(p);
+            let (ns, wall) = bench_ns(|| {
+                s = (self.step)(p, std::hint::black_box(&s), std::hint::black_box(i), 1e-3)
+                    .unwrap();
+            });
+            eprintln!(
+                "{} step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
+                self.name,
+                position(s).0
+            );
+        }
     }
 
     /// `validate` rejects each case's parameters, naming the parameter given with it.

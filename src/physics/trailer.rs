@@ -126,14 +126,7 @@ fn aero_factor(p: &TrailerParams) -> f64 {
 
 super::planar::planar_state! {
     /// State of the trailer.
-    TrailerState[6] {}
-}
-
-impl TrailerState {
-    /// Pose (x0, y0, psi0), u = v0, v = r = 0.
-    pub fn initial(p: &TrailerParams) -> Self {
-        Self::at_pose(p.x0, p.y0, p.psi0, p.v0)
-    }
+    TrailerState[6] for TrailerParams {}
 }
 
 /// Quantities constant over one step (inputs, grade, masses), computed once per step.

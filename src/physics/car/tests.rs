@@ -1,9 +1,24 @@
 use super::*;
-use crate::physics::planar::testing::{self, distance};
+use crate::physics::planar::testing::{self, distance, Model};
 use crate::physics::G;
 
-fn run(p: &CarParams, s0: CarState, i: &CarInputs, h: f64, t_end: f64) -> CarState {
-    testing::run(s0, h, t_end, |s, h| step(p, s, i, h).unwrap())
+const CAR: Model<CarParams, CarInputs, CarState> =
+    Model::new("car", CarState::initial, step, H_INT_DEFAULT);
+
+/// The default car starting at `v0`.
+fn at_speed(v0: f64) -> CarParams {
+    CarParams {
+        v0,
+        ..CarParams::default()
+    }
+}
+
+/// The inputs with the speed demand `v_ref`, the rest at their defaults.
+fn at_v_ref(v_ref: f64) -> CarInputs {
+    CarInputs {
+        v_ref,
+        ..CarInputs::default()
+    }
 }
 
 #[test]
@@ -18,17 +33,14 @@ fn steady_yaw_rate_gain_matches_bicycle_formula() {
     let l = 2.5;
     let delta = 0.01;
     for &speed in &[5.0, 10.0, 20.0, 30.0] {
-        let mut p = CarParams {
-            v0: speed,
-            ..CarParams::default()
-        };
+        let mut p = at_speed(speed);
         p.f_trac0 = p.road_load(speed); // trimmed: the driver starts at its steady force
         let i = CarInputs {
             delta,
             v_ref: speed,
             ..CarInputs::default()
         };
-        let s = run(&p, CarState::initial(&p), &i, 1e-3, 40.0);
+        let s = CAR.run(&p, CarState::initial(&p), &i, 1e-3, 40.0);
         let expected = speed / (l + p.understeer_gradient() * speed * speed);
         let gain = s.r / delta;
         let err = (gain - expected).abs() / expected;
@@ -55,10 +67,7 @@ fn full_throttle(
     level: f64,
 ) -> (Option<f64>, f64, CarState) {
     let h = 1e-3;
-    let i = CarInputs {
-        v_ref,
-        ..CarInputs::default()
-    };
+    let i = at_v_ref(v_ref);
     let mut s = CarState::initial(p);
     let mut cross = None;
     let mut peak = s.u;
@@ -113,14 +122,7 @@ fn top_speed_is_plausible_and_power_limited() {
     );
     assert!((s.u - lo).abs() < 0.05, "top speed {} vs {lo}", s.u);
     assert!((45.0..60.0).contains(&s.u), "top speed {} m/s", s.u);
-    let o = outputs(
-        &p,
-        &s,
-        &CarInputs {
-            v_ref: 100.0,
-            ..CarInputs::default()
-        },
-    );
+    let o = outputs(&p, &s, &at_v_ref(100.0));
     assert!(
         (o.f_trac - p.p_max / s.u).abs() < 1e-9,
         "on the power limit: {}",
@@ -138,7 +140,7 @@ fn parked_steered_car_stays_put() {
         ..CarInputs::default()
     };
     let s0 = CarState::initial(&p);
-    let s = run(&p, s0, &i, 1e-3, 5.0);
+    let s = CAR.run(&p, s0, &i, 1e-3, 5.0);
     let o0 = outputs(&p, &s0, &i);
     let o = outputs(&p, &s, &i);
     let d_cg = distance((s.x, s.y), (s0.x, s0.y));
@@ -158,7 +160,7 @@ fn reversing_from_rest_is_finite_and_steers_the_right_way() {
         v_ref: -4.0,
         ..CarInputs::default()
     };
-    let s = run(&p, CarState::initial(&p), &i, 1e-3, 30.0);
+    let s = CAR.run(&p, CarState::initial(&p), &i, 1e-3, 30.0);
     assert!((s.u + 4.0).abs() < 1e-3, "u = {}", s.u);
     // reversing with left lock yaws clockwise: kinematic r = u·δ/L, linear-tyre correction small at 4 m/s
     let kin = -4.0 * delta / p.wheelbase();
@@ -171,7 +173,7 @@ fn reversing_from_rest_is_finite_and_steers_the_right_way() {
     let mut s = CarState::initial(&p);
     for k in 0..20 {
         let v_ref = if k % 2 == 0 { 3.0 } else { -3.0 };
-        s = run(
+        s = CAR.run(
             &p,
             s,
             &CarInputs {
@@ -236,10 +238,7 @@ fn hitch_force_rotates_into_body_frame() {
         u: 10.0,
         ..CarState::initial(&p)
     };
-    let i0 = CarInputs {
-        v_ref: 10.0,
-        ..CarInputs::default()
-    };
+    let i0 = at_v_ref(10.0);
     let i1 = CarInputs {
         f_hitch_y: -1200.0,
         ..i0
@@ -262,10 +261,6 @@ fn hitch_force_rotates_into_body_frame() {
 #[test]
 fn anti_windup_freezes_integral_only_while_clipped() {
     let p = CarParams::default();
-    let at_v_ref = |v_ref: f64| CarInputs {
-        v_ref,
-        ..CarInputs::default()
-    };
     let s = CarState {
         u: 10.0,
         ..CarState::initial(&p)
@@ -301,10 +296,7 @@ fn grade_pulls_back() {
         u: 20.0,
         ..CarState::initial(&p)
     };
-    let i = CarInputs {
-        v_ref: 20.0,
-        ..CarInputs::default()
-    };
+    let i = at_v_ref(20.0);
     let o = outputs(&p, &s, &i);
     let expect = -p.road_load(20.0) / p.m;
     assert!((o.ax - expect).abs() < 1e-12);
@@ -315,54 +307,31 @@ fn grade_pulls_back() {
 /// with a constant hitch drag agree: the only difference is the RK4 sub-step (0.1 vs 1 ms).
 #[test]
 fn converges_in_the_communication_step() {
-    let p = CarParams {
-        v0: 15.0,
-        ..CarParams::default()
-    };
     let i = CarInputs {
         delta: 0.03,
         v_ref: 20.0,
         f_hitch_x: -400.0,
         f_hitch_y: 100.0,
     };
-    testing::assert_converges_in_the_communication_step("car", |h| {
-        let s = run(&p, CarState::initial(&p), &i, h, 5.0);
-        [s.x, s.y, s.psi, s.u, s.r]
-    });
+    CAR.assert_converges_in_the_communication_step(&at_speed(15.0), &i);
 }
 
-/// The accuracy argument for h_int = 1 ms: against a 0.1 ms reference, with inputs that
-/// change every 1 ms communication step (slalom at low and high speed), positions agree to
-/// better than 1 µm after 10 s (1 µm ≈ 0.2 N in the hitch spring).
+/// The accuracy argument for h_int = 1 ms (see [`H_INT_DEFAULT`]), a slalom at low and high
+/// speed with a varying hitch force.
 #[test]
 fn h_int_default_is_micrometre_accurate() {
-    for &speed in &[3.0, 25.0] {
-        let fine = CarParams {
-            v0: speed,
-            h_int: 1e-4,
-            ..CarParams::default()
-        };
-        let dflt = CarParams {
-            h_int: H_INT_DEFAULT,
-            ..fine
-        };
-        let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
-        let worst = testing::worst_gap(10_000, |t| {
-            let i = CarInputs {
-                delta: 0.05 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
-                v_ref: speed + 1.0,
-                f_hitch_x: -300.0,
-                f_hitch_y: 200.0 * (3.0 * t).sin(),
-            };
-            a = step(&fine, &a, &i, 1e-3).unwrap();
-            b = step(&dflt, &b, &i, 1e-3).unwrap();
-            [(a.x, a.y), (b.x, b.y)]
-        });
-        eprintln!(
-            "car h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m"
-        );
-        assert!(worst < 1e-6, "{speed} m/s: {worst} m");
-    }
+    CAR.assert_h_int_default_is_micrometre_accurate(
+        |v0, h_int| CarParams {
+            h_int,
+            ..at_speed(v0)
+        },
+        |speed, t| CarInputs {
+            delta: 0.05 * (2.0 * std::f64::consts::PI * 0.5 * t).sin(),
+            v_ref: speed + 1.0,
+            f_hitch_x: -300.0,
+            f_hitch_y: 200.0 * (3.0 * t).sin(),
+        },
+    );
 }
 
 /// The same with the driver's clamp switching: the paper's 0–60 run (v_ref ramps at
@@ -371,15 +340,15 @@ fn h_int_default_is_micrometre_accurate() {
 /// so the 1 ms solution stays within 1 µm of the 0.1 ms one.
 #[test]
 fn h_int_default_is_micrometre_accurate_through_driver_switches() {
-    let fine = CarParams {
-        h_int: 1e-4,
-        ..CarParams::default()
-    };
-    let dflt = CarParams {
-        h_int: H_INT_DEFAULT,
-        ..fine
-    };
-    let (mut a, mut b) = (CarState::initial(&fine), CarState::initial(&dflt));
+    let dflt = CarParams::default();
+    let ps = [
+        CarParams {
+            h_int: 1e-4,
+            ..dflt
+        },
+        dflt,
+    ];
+    let mut s = ps.map(|p| CarState::initial(&p));
     let (mut switches, mut last): (usize, Option<Clip>) = (0, None);
     let worst = testing::worst_gap(40_000, |t| {
         let v_ref = if t < 25.0 { (2.68 * t).min(27.0) } else { 0.0 };
@@ -389,15 +358,15 @@ fn h_int_default_is_micrometre_accurate_through_driver_switches() {
             f_hitch_x: -250.0,
             f_hitch_y: 0.0,
         };
-        a = step(&fine, &a, &i, 1e-3).unwrap();
-        b = step(&dflt, &b, &i, 1e-3).unwrap();
-        let c = drive(&dflt, v_ref, b.u, b.int_err).clip();
+        let positions = CAR.step_pair(&ps, &mut s, &i);
+        let c = drive(&dflt, v_ref, s[1].u, s[1].int_err).clip();
         if last.is_some_and(|l| l != c) {
             switches += 1;
         }
         last = Some(c);
-        [(a.x, a.y), (b.x, b.y)]
+        positions
     });
+    let b = s[1];
     eprintln!("car 0-60 ramp + brake, h_int 1 ms vs 0.1 ms: worst position difference {worst:.3e} m, {switches} clamp switches");
     assert!(switches >= 2, "the run must exercise the clamp: {switches}");
     assert!(worst < 1e-6, "{worst} m");
@@ -432,60 +401,36 @@ fn validate_names_the_parameter() {
 
 #[test]
 fn non_finite_is_an_error_naming_the_quantity() {
-    let p = CarParams {
-        v0: 10.0,
-        ..CarParams::default()
-    };
-    let s = CarState::initial(&p);
-    let i = CarInputs {
+    let p = at_speed(10.0);
+    let nan_force = CarInputs {
         f_hitch_x: f64::NAN,
         ..CarInputs::default()
     };
-    assert_eq!(step(&p, &s, &i, 1e-3).unwrap_err().what, "F_hitch_x");
-    assert_eq!(
-        step(&p, &s, &CarInputs::default(), f64::NAN)
-            .unwrap_err()
-            .what,
-        "h"
-    );
     // a blow-up: a force of 1e300 N overflows the state
-    let i = CarInputs {
+    let huge = CarInputs {
         f_hitch_y: 1e300,
         ..CarInputs::default()
     };
-    let e = step(&p, &s, &i, 1.0).unwrap_err();
-    assert!(
-        ["x", "y", "psi", "vx", "vy", "r", "int_err"].contains(&e.what),
-        "{e}"
-    );
-    let bad = CarState { r: f64::NAN, ..s };
+    let states = ["x", "y", "psi", "vx", "vy", "r", "int_err"];
+    CAR.assert_non_finite_is_named(&p, (&nan_force, "F_hitch_x"), f64::NAN, &huge, &states);
+    let bad = CarState {
+        r: f64::NAN,
+        ..CarState::initial(&p)
+    };
     assert!(step(&p, &bad, &CarInputs::default(), 1e-3).is_err());
-    // the caller's state is untouched and h = 0 is the identity
-    assert_eq!(step(&p, &s, &CarInputs::default(), 0.0).unwrap(), s);
 }
 
 /// `cargo test --release --lib physics::car -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn bench_step() {
-    let p = CarParams {
-        v0: 20.0,
-        ..CarParams::default()
-    };
     let i = CarInputs {
         delta: 0.02,
         v_ref: 20.0,
         f_hitch_x: -200.0,
         f_hitch_y: 10.0,
     };
-    let mut s = CarState::initial(&p);
-    let (ns, wall) = testing::bench_ns(|| {
-        s = step(&p, std::hint::black_box(&s), std::hint::black_box(&i), 1e-3).unwrap();
-    });
-    eprintln!(
-        "car step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
-        s.x
-    );
+    CAR.bench_step(&at_speed(20.0), &i);
 }
 
 /// Brakes from `v0` with v_ref = 0 and an external hitch force, for `t_end`; the lowest
@@ -553,14 +498,7 @@ fn standstill_outputs_no_force_and_reverse_only_when_asked() {
     let s = step(&p, &wound, &CarInputs::default(), 1.0).unwrap();
     assert_eq!((s.u, s.x), (0.0, 0.0));
     // v_ref < 0: the reverse gear, traction backwards up to the traction limit
-    let o = outputs(
-        &p,
-        &rest,
-        &CarInputs {
-            v_ref: -10.0,
-            ..CarInputs::default()
-        },
-    );
+    let o = outputs(&p, &rest, &at_v_ref(-10.0));
     assert_eq!(o.f_trac, -p.f_trac_max);
 }
 
@@ -576,20 +514,16 @@ fn anti_windup_unwinds_at_once_on_overshoot_while_power_limited() {
         u: 30.0,
         ..CarState::initial(&p)
     };
-    let at = |v_ref: f64| CarInputs {
-        v_ref,
-        ..CarInputs::default()
-    };
-    let o = outputs(&p, &s, &at(29.9));
+    let o = outputs(&p, &s, &at_v_ref(29.9));
     assert_eq!(o.f_trac, p.p_max / 30.0, "still power-limited");
     // e ≈ −0.1 m/s growing to −0.115 as the car accelerates on the power limit (≈ 1.5 m/s²)
-    let s1 = step(&p, &s, &at(29.9), 0.01).unwrap();
+    let s1 = step(&p, &s, &at_v_ref(29.9), 0.01).unwrap();
     assert!(
         (s1.int_err + 0.001075).abs() < 2e-6,
         "unwinds at e: {}",
         s1.int_err
     );
-    let s2 = step(&p, &s, &at(31.0), 0.01).unwrap();
+    let s2 = step(&p, &s, &at_v_ref(31.0), 0.01).unwrap();
     assert_eq!(
         s2.int_err, 0.0,
         "frozen while the error pushes into the limit"
@@ -603,6 +537,6 @@ fn anti_windup_unwinds_at_once_on_overshoot_while_power_limited() {
         u: 10.0,
         ..CarState::initial(&pb)
     };
-    assert_eq!(step(&pb, &s, &at(9.0), 0.01).unwrap().int_err, 0.0);
-    assert!(step(&pb, &s, &at(10.1), 0.01).unwrap().int_err > 0.0);
+    assert_eq!(step(&pb, &s, &at_v_ref(9.0), 0.01).unwrap().int_err, 0.0);
+    assert!(step(&pb, &s, &at_v_ref(10.1), 0.01).unwrap().int_err > 0.0);
 }

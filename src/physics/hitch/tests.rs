@@ -7,6 +7,14 @@ fn approx(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
+/// The default hitch with the controller in `mode`.
+fn in_mode(mode: i32) -> HitchParams {
+    HitchParams {
+        mode,
+        ..HitchParams::default()
+    }
+}
+
 /// Inputs with the ball and the tongue on the x axis, both headings 0, ball ahead by `d`.
 fn inline_inputs(d: f64) -> HitchInputs {
     HitchInputs {
@@ -191,10 +199,7 @@ fn axial_force_sign_car_pulls_positive() {
 #[test]
 fn load_cell_lag_reaches_63_percent_after_tau() {
     for &h in &[1e-4, 1e-3, 5e-3, 2.5e-3] {
-        let p = HitchParams {
-            mode: 0,
-            ..Default::default()
-        };
+        let p = in_mode(0);
         let u = inline_inputs(1000.0 / p.k); // F_axial = 1000 N
         let mut x = HitchState::initial(&p);
         let mut t = 0.0;
@@ -451,10 +456,7 @@ fn controller_algebra_per_mode() {
     let x = one_sample(&HitchParams { mode: 2, ..p }, 0.0, &u);
     assert_eq!(x.tau_cmd, 0.0);
     // mode 0: off
-    let p = HitchParams {
-        mode: 0,
-        ..Default::default()
-    };
+    let p = in_mode(0);
     assert!(!outputs(&p, &HitchState::initial(&p), &u).enable);
     let x = one_sample(&p, 500.0, &u);
     assert_eq!((x.tau_cmd, outputs(&p, &x, &u).enable), (0.0, false));
@@ -476,10 +478,7 @@ impl HitchState {
 
 #[test]
 fn limits_clamp_and_no_feedthrough() {
-    let p = HitchParams {
-        mode: 1,
-        ..Default::default()
-    };
+    let p = in_mode(1);
     let mut u = inline_inputs(0.0);
     u.tau_available = 300.0;
     u.f_drive_max = 1000.0; // tyre: 190.5 N·m
@@ -527,10 +526,7 @@ fn limits_clamp_and_no_feedthrough() {
 fn service_brake_takes_what_the_drive_cannot_regenerate() {
     // spec §8.3: with `brake` on the actuator is drive + brake; the drive regenerates down to
     // −tau_regen_available, the brake the rest (up to F_brake_max), F_brake_cmd in N
-    let off = HitchParams {
-        mode: 1,
-        ..Default::default()
-    };
+    let off = in_mode(1);
     let on = HitchParams { brake: true, ..off };
     assert!(!off.brake, "default off: the paper's trailer has no brake");
     let u = HitchInputs {
@@ -698,10 +694,7 @@ fn sampling_is_independent_of_h() {
 fn sample_instants_with_drifting_master_time() {
     // 10 s of h = 0.1 ms with a summed time: exactly one sample per 10 steps, at the step
     // that starts at k·T_s, none lost or doubled.
-    let p = HitchParams {
-        mode: 0,
-        ..Default::default()
-    };
+    let p = in_mode(0);
     let u = inline_inputs(0.0);
     let mut x = HitchState::initial(&p);
     let mut t = 0.0f64;
@@ -838,25 +831,14 @@ fn closed_loop_p_steady_state_and_pi_removes_it() {
     let rl = road_load(V55);
     assert!(approx(rl, RL_LOADED, 0.01), "RL {rl}");
     // towed (mode 0): F_axial stays at RL
-    let tr = closed_loop(
-        &HitchParams {
-            mode: 0,
-            ..Default::default()
-        },
-        1e-3,
-        5.0,
-        |_| 855.0,
-    );
+    let tr = closed_loop(&in_mode(0), 1e-3, 5.0, |_| 855.0);
     let (lo, hi) = tail_range(&tr.f, 1000);
     assert!(
         approx(lo, rl, 1e-3) && approx(hi, rl, 1e-3),
         "towed {lo}..{hi}"
     );
     // P: F_axial = RL/(1 + Kp/r_w) = 35.07 N (spec §7)
-    let p = HitchParams {
-        mode: 1,
-        ..Default::default()
-    };
+    let p = in_mode(1);
     let want = rl / (1.0 + p.kp / p.r_w);
     assert!(approx(want, 35.07, 0.01), "{want}");
     let tr = closed_loop(&p, 1e-3, 10.0, |_| 855.0);
@@ -871,15 +853,7 @@ fn closed_loop_p_steady_state_and_pi_removes_it() {
         assert!((lo - want).abs() < 0.005 * want && (hi - want).abs() < 0.005 * want);
     }
     // PI: |F| < 0.5 N
-    let tr = closed_loop(
-        &HitchParams {
-            mode: 2,
-            ..Default::default()
-        },
-        1e-3,
-        20.0,
-        |_| 855.0,
-    );
+    let tr = closed_loop(&in_mode(2), 1e-3, 20.0, |_| 855.0);
     let (lo, hi) = tail_range(&tr.f, 5000);
     println!(
         "PI: F_axial in the last 5 s {lo:.4}..{hi:.4} N; tau {:.4} N·m",
@@ -948,10 +922,7 @@ fn anti_windup_bounds_recovery() {
         );
     }
     // during saturation ∫e stays bounded: Ki·∫e ≤ u_sat + Ki·e·(T_t + T_s) − Kp·e
-    let p = HitchParams {
-        mode: 2,
-        ..Default::default()
-    };
+    let p = in_mode(2);
     let e = 150.0;
     let mut u = inline_inputs(e / p.k);
     u.tau_available = 20.0;
@@ -1074,72 +1045,39 @@ fn non_finite_is_an_error_and_names_it() {
     let p = HitchParams::default();
     let x = HitchState::initial(&p);
     let u = inline_inputs(0.0);
-    let e = step(
-        &p,
-        &x,
-        &HitchInputs {
-            tongue_x: f64::NAN,
-            ..u
-        },
-        0.0,
-        1e-3,
-    )
-    .unwrap_err();
-    assert_eq!(e.what, "tongue_x");
-    let e = step(
-        &p,
-        &x,
-        &HitchInputs {
-            tau_available: f64::INFINITY,
-            ..u
-        },
-        0.0,
-        1e-3,
-    )
-    .unwrap_err();
-    assert_eq!(e.what, "tau_available");
-    let e = step(
-        &p,
-        &x,
-        &HitchInputs {
-            f_ref: f64::NAN,
-            ..u
-        },
-        0.0,
-        1e-3,
-    )
-    .unwrap_err();
-    assert_eq!(e.what, "F_ref");
+    // what a step of 1 ms from t = 0 with the inputs `i` names
+    let what = |i: HitchInputs| step(&p, &x, &i, 0.0, 1e-3).unwrap_err().what;
+    let nan_tongue = HitchInputs {
+        tongue_x: f64::NAN,
+        ..u
+    };
+    assert_eq!(what(nan_tongue), "tongue_x");
+    let inf_torque = HitchInputs {
+        tau_available: f64::INFINITY,
+        ..u
+    };
+    assert_eq!(what(inf_torque), "tau_available");
+    let nan_ref = HitchInputs {
+        f_ref: f64::NAN,
+        ..u
+    };
+    assert_eq!(what(nan_ref), "F_ref");
     assert_eq!(step(&p, &x, &u, f64::NAN, 1e-3).unwrap_err().what, "t");
     assert_eq!(step(&p, &x, &u, 0.0, f64::NAN).unwrap_err().what, "h");
     assert_eq!(step(&p, &x, &u, 0.0, -1e-3).unwrap_err().what, "h");
     // finite inputs whose force overflows
-    let e = step(
-        &p,
-        &x,
-        &HitchInputs {
-            car_hitch_x: 1e306,
-            ..u
-        },
-        0.0,
-        1e-3,
-    )
-    .unwrap_err();
-    assert_eq!(e.what, "F_load_cell");
+    let far = HitchInputs {
+        car_hitch_x: 1e306,
+        ..u
+    };
+    assert_eq!(what(far), "F_load_cell");
     // opposite huge inputs overflow the check sum but are named
-    let e = step(
-        &p,
-        &x,
-        &HitchInputs {
-            car_hitch_x: 1.7e308,
-            car_hitch_y: 1.7e308,
-            ..u
-        },
-        0.0,
-        1e-3,
-    )
-    .unwrap_err();
-    assert_eq!(e.what, "inputs (overflow)");
+    let huge = HitchInputs {
+        car_hitch_x: 1.7e308,
+        car_hitch_y: 1.7e308,
+        ..u
+    };
+    assert_eq!(what(huge), "inputs (overflow)");
     // a corrupt state (NaN lag) is caught
     let bad = HitchState {
         f_lc: f64::NAN,

@@ -1,8 +1,15 @@
 use super::*;
-use crate::physics::planar::testing;
+use crate::physics::planar::testing::{self, Model};
 
-fn run(p: &TrailerParams, s0: TrailerState, i: &TrailerInputs, h: f64, t_end: f64) -> TrailerState {
-    testing::run(s0, h, t_end, |s, h| step(p, s, i, h).unwrap())
+const TRAILER: Model<TrailerParams, TrailerInputs, TrailerState> =
+    Model::new("trailer", TrailerState::initial, step, H_INT_DEFAULT);
+
+/// The default trailer starting at `v0`.
+fn at_speed(v0: f64) -> TrailerParams {
+    TrailerParams {
+        v0,
+        ..TrailerParams::default()
+    }
 }
 
 #[test]
@@ -44,10 +51,7 @@ fn road_load_reproduces_table_2_at_55_mph() {
 
 #[test]
 fn coast_down_matches_road_load_deceleration() {
-    let p = TrailerParams {
-        v0: 25.0,
-        ..TrailerParams::default()
-    };
+    let p = at_speed(25.0);
     let s0 = TrailerState::initial(&p);
     let i = TrailerInputs::default();
     let o = outputs(&p, &s0, &i);
@@ -60,7 +64,7 @@ fn coast_down_matches_road_load_deceleration() {
     // u(t) = √(c0/c2)·tan(atan(u0·√(c2/c0)) − t·√(c0·c2)/m_x)
     let c0 = p.crr * p.m * G;
     let c2 = 0.5 * p.rho * p.cd * p.area;
-    let s = run(&p, s0, &i, 1e-3, 20.0);
+    let s = TRAILER.run(&p, s0, &i, 1e-3, 20.0);
     let exact = (c0 / c2).sqrt()
         * ((25.0 * (c2 / c0).sqrt()).atan() - 20.0 * (c0 * c2).sqrt() / p.m_x()).tan();
     eprintln!(
@@ -73,10 +77,7 @@ fn coast_down_matches_road_load_deceleration() {
 
 #[test]
 fn drive_force_saturates_at_mu_w_f() {
-    let p = TrailerParams {
-        v0: 10.0,
-        ..TrailerParams::default()
-    };
+    let p = at_speed(10.0);
     let s = TrailerState::initial(&p);
     let f_rr = road_load(&p, 10.0) - 0.5 * p.rho * p.cd * p.area * 100.0;
     let pitch = |f_d: f64| (p.m * G * p.b - p.h * (f_d - f_rr)) / (p.a + p.b);
@@ -141,10 +142,7 @@ fn drive_force_saturates_at_mu_w_f() {
 
 #[test]
 fn wet_road_limit_is_lower() {
-    let dry = TrailerParams {
-        v0: 10.0,
-        ..TrailerParams::default()
-    };
+    let dry = at_speed(10.0);
     let wet = TrailerParams { mu: 0.5, ..dry };
     let i = TrailerInputs {
         tau_wheel: 5000.0,
@@ -237,7 +235,7 @@ fn towed_with_steer_from_rest_and_backwards_stays_finite() {
         delta_t: 0.1,
         ..TrailerInputs::default()
     };
-    let s = run(&p, TrailerState::initial(&p), &i, 1e-3, 10.0);
+    let s = TRAILER.run(&p, TrailerState::initial(&p), &i, 1e-3, 10.0);
     assert!(s.u > 0.0 && s.x.is_finite() && s.r.is_finite());
     // pushed backwards, regenerating torque on, steering alternating through zero speed
     let mut s = TrailerState::initial(&p);
@@ -250,7 +248,7 @@ fn towed_with_steer_from_rest_and_backwards_stays_finite() {
             delta_t: 0.05,
             f_brake_cmd: 0.0,
         };
-        s = run(&p, s, &i, 1e-3, 2.0);
+        s = TRAILER.run(&p, s, &i, 1e-3, 2.0);
     }
     let o = outputs(&p, &s, &TrailerInputs::default());
     assert!(o.x.is_finite() && o.ax.is_finite() && o.omega_wheel.is_finite());
@@ -260,7 +258,7 @@ fn towed_with_steer_from_rest_and_backwards_stays_finite() {
         ..TrailerInputs::default()
     };
     let s0 = TrailerState::initial(&p);
-    let s = run(&p, s0, &i, 1e-3, 5.0);
+    let s = TRAILER.run(&p, s0, &i, 1e-3, 5.0);
     assert_eq!(s, s0);
 }
 
@@ -268,10 +266,7 @@ fn towed_with_steer_from_rest_and_backwards_stays_finite() {
 fn steady_towed_turn_is_stable() {
     // constant lateral+axial pull at the tongue with the articulation angle held: the
     // yaw rate settles (no divergence at 25 m/s with the default C_f = C_r)
-    let p = TrailerParams {
-        v0: 25.0,
-        ..TrailerParams::default()
-    };
+    let p = at_speed(25.0);
     let i = TrailerInputs {
         f_hitch_x: road_load(&p, 25.0),
         f_hitch_y: 100.0,
@@ -279,7 +274,7 @@ fn steady_towed_turn_is_stable() {
         tau_wheel: 0.0,
         f_brake_cmd: 0.0,
     };
-    let a = run(&p, TrailerState::initial(&p), &i, 1e-3, 10.0);
+    let a = TRAILER.run(&p, TrailerState::initial(&p), &i, 1e-3, 10.0);
     let b = step(&p, &a, &i, 1e-3).unwrap();
     assert!(
         ((b.r - a.r) / 1e-3).abs() < 1e-3,
@@ -292,10 +287,6 @@ fn steady_towed_turn_is_stable() {
 /// Results at communication steps 0.1 ms, 1 ms, 10 ms (h_int = 1 ms) agree.
 #[test]
 fn converges_in_the_communication_step() {
-    let p = TrailerParams {
-        v0: 12.0,
-        ..TrailerParams::default()
-    };
     let i = TrailerInputs {
         tau_wheel: 150.0,
         f_hitch_x: -200.0,
@@ -303,43 +294,25 @@ fn converges_in_the_communication_step() {
         delta_t: 0.04,
         f_brake_cmd: 0.0,
     };
-    testing::assert_converges_in_the_communication_step("trailer", |h| {
-        let s = run(&p, TrailerState::initial(&p), &i, h, 5.0);
-        [s.x, s.y, s.psi, s.u, s.r]
-    });
+    TRAILER.assert_converges_in_the_communication_step(&at_speed(12.0), &i);
 }
 
 /// The accuracy argument for h_int = 1 ms (see [`H_INT_DEFAULT`]).
 #[test]
 fn h_int_default_is_micrometre_accurate() {
-    for &speed in &[3.0, 25.0] {
-        let fine = TrailerParams {
-            v0: speed,
-            h_int: 1e-4,
-            ..TrailerParams::default()
-        };
-        let dflt = TrailerParams {
-            h_int: H_INT_DEFAULT,
-            ..fine
-        };
-        let (mut a, mut b) = (TrailerState::initial(&fine), TrailerState::initial(&dflt));
-        let worst = testing::worst_gap(10_000, |t| {
-            let i = TrailerInputs {
-                tau_wheel: 100.0 + 50.0 * (2.0 * t).sin(),
-                f_hitch_x: road_load(&fine, speed),
-                f_hitch_y: 150.0 * (3.0 * t).sin(),
-                delta_t: 0.05 * (std::f64::consts::PI * t).sin(),
-                f_brake_cmd: 0.0,
-            };
-            a = step(&fine, &a, &i, 1e-3).unwrap();
-            b = step(&dflt, &b, &i, 1e-3).unwrap();
-            [(a.x, a.y), (b.x, b.y)]
-        });
-        eprintln!(
-            "trailer h_int 1 ms vs 0.1 ms at {speed} m/s: worst position difference {worst:.3e} m"
-        );
-        assert!(worst < 1e-6, "{speed} m/s: {worst} m");
-    }
+    TRAILER.assert_h_int_default_is_micrometre_accurate(
+        |v0, h_int| TrailerParams {
+            h_int,
+            ..at_speed(v0)
+        },
+        |speed, t| TrailerInputs {
+            tau_wheel: 100.0 + 50.0 * (2.0 * t).sin(),
+            f_hitch_x: road_load(&TrailerParams::default(), speed),
+            f_hitch_y: 150.0 * (3.0 * t).sin(),
+            delta_t: 0.05 * (std::f64::consts::PI * t).sin(),
+            f_brake_cmd: 0.0,
+        },
+    );
 }
 
 #[test]
@@ -371,39 +344,28 @@ fn validate_names_the_parameter() {
 
 #[test]
 fn non_finite_is_an_error_naming_the_quantity() {
-    let p = TrailerParams {
-        v0: 10.0,
-        ..TrailerParams::default()
-    };
-    let s = TrailerState::initial(&p);
-    let i = TrailerInputs {
+    let nan_steer = TrailerInputs {
         delta_t: f64::NAN,
         ..TrailerInputs::default()
     };
-    assert_eq!(step(&p, &s, &i, 1e-3).unwrap_err().what, "delta_t");
-    assert_eq!(
-        step(&p, &s, &TrailerInputs::default(), -1.0)
-            .unwrap_err()
-            .what,
-        "h"
-    );
-    let i = TrailerInputs {
+    let huge = TrailerInputs {
         f_hitch_y: 1e300,
         ..TrailerInputs::default()
     };
-    let e = step(&p, &s, &i, 1.0).unwrap_err();
-    assert!(["x", "y", "psi", "vx", "vy", "r"].contains(&e.what), "{e}");
-    assert_eq!(step(&p, &s, &TrailerInputs::default(), 0.0).unwrap(), s);
+    let states = ["x", "y", "psi", "vx", "vy", "r"];
+    TRAILER.assert_non_finite_is_named(
+        &at_speed(10.0),
+        (&nan_steer, "delta_t"),
+        -1.0,
+        &huge,
+        &states,
+    );
 }
 
 /// `cargo test --release --lib physics::trailer -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn bench_step() {
-    let p = TrailerParams {
-        v0: 20.0,
-        ..TrailerParams::default()
-    };
     let i = TrailerInputs {
         tau_wheel: 50.0,
         f_hitch_x: 200.0,
@@ -411,23 +373,13 @@ fn bench_step() {
         delta_t: 0.01,
         f_brake_cmd: 0.0,
     };
-    let mut s = TrailerState::initial(&p);
-    let (ns, wall) = testing::bench_ns(|| {
-        s = step(&p, std::hint::black_box(&s), std::hint::black_box(&i), 1e-3).unwrap();
-    });
-    eprintln!(
-        "trailer step at h = 1 ms: {ns:.1} ns CPU ({wall:.1} ns wall; x = {})",
-        s.x
-    );
+    TRAILER.bench_step(&at_speed(20.0), &i);
 }
 
 #[test]
 fn service_brake_opposes_motion_and_holds_at_rest() {
     // spec §8.3: B = min(max(F_brake_cmd, 0), F_brake_max), F_b = −clamp(F_ext + m_x·u/T_hold, −B, B)
-    let p = TrailerParams {
-        v0: 10.0,
-        ..TrailerParams::default()
-    };
+    let p = at_speed(10.0);
     let s0 = TrailerState::initial(&p);
     let braked = TrailerInputs {
         f_brake_cmd: 3000.0,
@@ -449,7 +401,10 @@ fn service_brake_opposes_motion_and_holds_at_rest() {
         ..none
     };
     assert_eq!(outputs(&p, &s0, &neg).f_brake, 0.0);
-    assert_eq!(run(&p, s0, &neg, 1e-3, 1.0), run(&p, s0, &none, 1e-3, 1.0));
+    assert_eq!(
+        TRAILER.run(&p, s0, &neg, 1e-3, 1.0),
+        TRAILER.run(&p, s0, &none, 1e-3, 1.0)
+    );
     // it stops the trailer (≈ 10 m/s / 2.1 m/s² ≈ 4.8 s) and never pushes it backwards
     let mut s = s0;
     let mut min_u = f64::INFINITY;
@@ -467,14 +422,14 @@ fn service_brake_opposes_motion_and_holds_at_rest() {
         f_hitch_x: f,
         ..braked
     };
-    let held = run(&p, s, &pull(2500.0), 1e-3, 2.0);
+    let held = TRAILER.run(&p, s, &pull(2500.0), 1e-3, 2.0);
     assert!(
         held.u.abs() < 1e-9 && (held.x - s.x).abs() < 1e-6,
         "{held:?}"
     );
     let f_b = outputs(&p, &held, &pull(2500.0)).f_brake;
     assert!((f_b + 2500.0).abs() < 1e-6, "F_brake {f_b}");
-    let moving = run(&p, s, &pull(4000.0), 1e-3, 1.0);
+    let moving = TRAILER.run(&p, s, &pull(4000.0), 1e-3, 1.0);
     let a = (1000.0 - road_load(&p, moving.u)) / p.m_x();
     assert!(
         moving.u > 0.3 && (moving.u - a).abs() < 0.05,

@@ -151,6 +151,19 @@ def test_cli_sweep_writes_the_study(tmp_path, capsys):
     assert s["kind"] == "sweep" and len(s["history"]) == 3 and s["paper"]["objective"] == 1000.0
 
 
+def test_cli_notes_an_implausible_parameter_once_with_its_worst_value(tmp_path, capsys):
+    rc = main(["sweep", "--grid", "2", "--variables", "P_max,N", "--bounds", "P_max=140e3:150e3",
+               "--bounds", "N=7:8", "--plan", "quick", "--stop-cap", "2", "--workers", "0",
+               "--no-progress", "--cache", str(tmp_path / "c"), "--out", str(tmp_path / "s.json")])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    notes = [ln for ln in err.splitlines() if "trailer.J_drive" in ln]
+    worst = M.parameters(M.PAPER.replace(P_max=150e3, N=8.0), M.PAYLOAD0)["trailer.J_drive"]
+    assert len(notes) == 1 and notes[0].startswith("note: trailer.J_drive outside its plausible range")
+    assert "in 4 design(s)" in notes[0] and f"worst {worst:.4g} kg.m2" in notes[0]
+    assert "InputWarning" not in err
+
+
 def test_cli_sweep_around_the_best_design_of_another_study(tmp_path, capsys):
     from trailersim.design.studies import load, save
 

@@ -212,8 +212,9 @@ def cmd_sweep(args) -> int:
         summary = study.summary({"kind": "sweep", "sweep": {"grid": args.grid, "lhs": args.lhs,
                                                             "seed": args.seed, "n": len(recs)}})
         path = save(summary, args.out)
+        car = "not reached in the run" if study.t_car is None else f"{study.t_car:.3f} s"
         print(f"sweep: {len(recs)} designs, {n_ok} meet every constraint; car alone 0-60 "
-              f"{study.t_car:.3f} s; runs {study.computed_runs} computed, {study.cached_runs} cached; "
+              f"{car}; runs {study.computed_runs} computed, {study.cached_runs} cached; "
               f"{study.ex.name}")
         print_record(summary["paper"], "paper's design")
         print_record(summary["best"], "best feasible")

@@ -284,8 +284,8 @@ class Study:
                          if r["design"][v] != out["from"][v]}
                 out.update(design=r["design"], objective=r["objective"],
                            message=f"{len(out['steps'])} step(s): " + ", ".join(
-                               f"{v} {M.fmt_quantity(a, M.UNITS[v])} -> {M.fmt_quantity(b, M.UNITS[v])}"
-                               for v, (a, b) in moved.items())
+                               f"{v} {M.fmt_quantity(a, M.UNITS[v])} -> {M.fmt_quantity(b, M.UNITS[v])} "
+                               f"({100 * (b - a) / a:+.2g} %)" for v, (a, b) in moved.items())
                            + f"; added mass {rec['objective']:.2f} -> {r['objective']:.2f} kg")
                 return out
             gn = self._margin_vector(r)

@@ -53,7 +53,7 @@ def comparison_table(paper: dict | None, best: dict | None, verified: dict | Non
             c = r["margins"].get(n)
             cells.append("—" if c is None else
                          f"{esc(_val(c['value'], c['unit']))} {esc(c['sense'])} {esc(_val(c['limit'], c['unit']))} "
-                         f"(margin {c['margin']:+.3f})")
+                         f"(margin {c['margin']:+.3g})")
         rows.append([esc(n)] + cells)
     rows.append(["meets every constraint"] + [("yes" if r["feasible"] else "<b>no</b>") for _, r in cols])
     return table(["quantity"] + [esc(n) for n, _ in cols], rows, left=1)

@@ -51,7 +51,7 @@ SIZING_ARGS ?= --plan standard --lhs-first 16 --maxiter 12
 sizing: pack venv
 	PYTHONPATH=python-check $(PY) -m trailersim size $(SIZING_ARGS)
 
-# full designs per minute, native vs fmpy master (docs/sizing.md); ≈ 20 min, the fmpy part most of it
+# full designs per minute, native vs fmpy master (docs/sizing.md); ≈ 5 min on 2 idle cores
 bench-sizing: pack venv
 	$(CARGO) build --release --locked -p cosim
 	$(PY) python-check/bench_sizing.py $(BENCH_SIZING_ARGS)

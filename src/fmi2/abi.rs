@@ -126,8 +126,21 @@ unsafe fn string<'a>(s: *const c_char) -> Option<&'a str> {
 
 /// An fmi2Boolean argument: only fmi2False (0) and fmi2True (1) are values of the type
 /// (contract §7.4); anything else is refused naming the argument.
+#[inline]
 pub fn boolean(v: Fmi2Boolean, what: &str) -> Result<bool, Fail> {
-    boolean_value(v).map_err(|why| Fail::error(format!("{what} refused: {why}")))
+    match v {
+        FMI2_FALSE => Ok(false),
+        FMI2_TRUE => Ok(true),
+        // Out of line, so that every fmi2DoStep does not carry the message's formatting.
+        _ => Err(not_a_boolean(v, what)),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_a_boolean(v: Fmi2Boolean, what: &str) -> Fail {
+    let why = boolean_value(v).err().unwrap_or_default();
+    Fail::error(format!("{what} refused: {why}"))
 }
 
 fn boolean_value(v: Fmi2Boolean) -> Result<bool, String> {

@@ -50,6 +50,20 @@ pub trait Physics: Clone + std::fmt::Debug + Send + 'static {
         h: f64,
     ) -> Result<Self::State, NonFinite>;
     fn outputs(p: &Self::Params, x: &Self::State, u: &Self::Inputs) -> Self::Outputs;
+    /// A step and the outputs at its end: the same numbers as [`Physics::step`] then
+    /// [`Physics::outputs`], which is the default. A model whose step already holds part of
+    /// its outputs' work overrides it (the motor's operating point).
+    fn step_outputs(
+        p: &Self::Params,
+        x: &Self::State,
+        u: &Self::Inputs,
+        t: f64,
+        h: f64,
+    ) -> Result<(Self::State, Self::Outputs), NonFinite> {
+        let x = Self::step(p, x, u, t, h)?;
+        let y = Self::outputs(p, &x, u);
+        Ok((x, y))
+    }
     /// The internal sub-steps a step from `t` by `h` would take at state `x` (`None`: a
     /// fixed amount of work, whatever `h`). The binding bounds it by [`MAX_SUBSTEPS`].
     fn work(p: &Self::Params, x: &Self::State, t: f64, h: f64) -> Option<Work>;
@@ -87,28 +101,33 @@ impl<P: Physics> crate::decl::Parts for Bound<P> {
 }
 
 impl<P: Physics> Bound<P> {
-    /// The outputs at state `x` and the current inputs, if all are finite (contract §7.2);
-    /// otherwise the first non-finite one, by its table name.
+    /// Whether the outputs `y` at state `x` and the current inputs are all finite (contract
+    /// §7.2); otherwise the first non-finite one, by its table name. By reference, so that
+    /// the step's new state and outputs are moved into `self` once.
     #[inline]
-    fn checked_outputs(&self, x: &P::State) -> Result<P::Outputs, String> {
-        let y = P::outputs(&self.p, x, &self.u);
-        if finite::all_finite(&y) {
-            return Ok(y);
+    fn check_outputs(&self, x: &P::State, y: &P::Outputs) -> Result<(), String> {
+        if finite::all_finite(y) {
+            Ok(())
+        } else {
+            Err(self.non_finite_output(x, y))
         }
-        // The slow path: a copy holding the bad outputs, to read them through the table.
-        let (name, value) = {
-            let probe = Bound::<P> {
-                p: self.p.clone(),
-                u: self.u.clone(),
-                x: x.clone(),
-                y: y.clone(),
-            };
-            match Self::table().non_finite_output(&probe) {
-                Some((name, value)) => (name.to_string(), value),
-                None => finite::first_non_finite(&y).unwrap_or(("?".into(), f64::NAN)),
-            }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn non_finite_output(&self, x: &P::State, y: &P::Outputs) -> String {
+        // A copy holding the bad outputs, to read them through the table.
+        let probe = Bound::<P> {
+            p: self.p.clone(),
+            u: self.u.clone(),
+            x: x.clone(),
+            y: y.clone(),
         };
-        Err(format!("output {name} = {}", Num(value)))
+        let (name, value) = match Self::table().non_finite_output(&probe) {
+            Some((name, value)) => (name.to_string(), value),
+            None => finite::first_non_finite(y).unwrap_or(("?".into(), f64::NAN)),
+        };
+        format!("output {name} = {}", Num(value))
     }
 }
 
@@ -151,11 +170,11 @@ impl<P: Physics> Model for Bound<P> {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         // A pure step and its outputs: on error self is untouched, as the layer requires.
-        let x = P::step(&self.p, &self.x, &self.u, t, h).map_err(|e| e.to_string())?;
-        self.y = self
-            .checked_outputs(&x)
+        let (x, y) = P::step_outputs(&self.p, &self.x, &self.u, t, h).map_err(|e| e.to_string())?;
+        self.check_outputs(&x, &y)
             .map_err(|why| format!("the step would make {why}"))?;
         self.x = x;
+        self.y = y;
         Ok(())
     }
 
@@ -170,7 +189,9 @@ impl<P: Physics> Model for Bound<P> {
     }
 
     fn update_outputs(&mut self) -> Result<(), String> {
-        self.y = self.checked_outputs(&self.x)?;
+        let y = P::outputs(&self.p, &self.x, &self.u);
+        self.check_outputs(&self.x, &y)?;
+        self.y = y;
         Ok(())
     }
 }

@@ -54,6 +54,15 @@ impl Physics for MotorPhysics {
     fn outputs(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> MotorOutputs {
         motor::outputs(p, x, u)
     }
+    fn step_outputs(
+        p: &MotorParams,
+        x: &MotorState,
+        u: &MotorInputs,
+        _t: f64,
+        h: f64,
+    ) -> Result<(MotorState, MotorOutputs), NonFinite> {
+        motor::step_outputs(p, x, u, h)
+    }
     /// The armature current is integrated in closed form: one piece per step, whatever h.
     fn work(_p: &MotorParams, _x: &MotorState, _t: f64, _h: f64) -> Option<Work> {
         None

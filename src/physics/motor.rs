@@ -140,6 +140,30 @@ pub fn step(
     u: &MotorInputs,
     h: f64,
 ) -> Result<MotorState, NonFinite> {
+    step_from(p, x, u, h).map(|(next, _)| next)
+}
+
+/// [`step`] and the [`outputs`] at its end, the same numbers as calling both. The step's
+/// operating point serves the outputs too unless the step emptied the battery. The FMU's
+/// fmi2DoStep calls this: one `OperatingPoint::new` per step instead of two.
+pub fn step_outputs(
+    p: &MotorParams,
+    x: &MotorState,
+    u: &MotorInputs,
+    h: f64,
+) -> Result<(MotorState, MotorOutputs), NonFinite> {
+    let (next, op) = step_from(p, x, u, h)?;
+    let op = op.after(p, &next, u);
+    Ok((next, outputs_at(p, &next, u, &op)))
+}
+
+/// The step and the operating point it was taken at.
+fn step_from(
+    p: &MotorParams,
+    x: &MotorState,
+    u: &MotorInputs,
+    h: f64,
+) -> Result<(MotorState, OperatingPoint), NonFinite> {
     finite(&[
         ("h", h),
         ("tau_cmd", u.tau_cmd),
@@ -172,7 +196,7 @@ pub fn step(
         }
     };
     finite(&[("i", next.i), ("E_elec", next.e_elec), ("u_a", next.u_a)])?;
-    Ok(next)
+    Ok((next, op))
 }
 
 /// Outputs from the state and the current inputs.
@@ -181,7 +205,16 @@ pub fn step(
 /// and `enable` (never on `tau_cmd`: the current is a state); all others are functions of the
 /// state alone and describe the end of the last step (spec §5).
 pub fn outputs(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> MotorOutputs {
-    let op = OperatingPoint::new(p, x, u);
+    outputs_at(p, x, u, &OperatingPoint::new(p, x, u))
+}
+
+/// [`outputs`] with the operating point of `x` and `u` already at hand.
+fn outputs_at(
+    p: &MotorParams,
+    x: &MotorState,
+    u: &MotorInputs,
+    op: &OperatingPoint,
+) -> MotorOutputs {
     let (i_now, _) = op.instant_update(p, x);
     let (tau_m, tau_wheel, tau_available, tau_regen_available) = if op.clutch_closed {
         let tau_m = motor_torque(p, i_now, op.omega_m);
@@ -255,6 +288,11 @@ fn current_reference(p: &MotorParams, tau_cmd: f64, omega_m: f64) -> f64 {
     (tau_m + p.b * omega_m) / p.k
 }
 
+/// Whether the drive may draw: charge left, or SOC not limiting the drive (spec §3).
+fn charge_left(p: &MotorParams, x: &MotorState) -> bool {
+    !p.soc_limits_drive || state_of_charge(p, x.e_elec) > 0.0
+}
+
 /// `soc = soc0 − E_elec/E_bat` (spec §3).
 fn state_of_charge(p: &MotorParams, e_elec: f64) -> f64 {
     p.soc0 - e_elec / p.e_bat
@@ -279,6 +317,8 @@ fn next_speed_latch(p: &MotorParams, engaged: bool, omega_wheel: f64) -> bool {
 struct OperatingPoint {
     /// The speed latch after these inputs took effect.
     speed_latch: bool,
+    /// Charge left in the battery, or SOC not limiting the drive.
+    charge_left: bool,
     /// Clutch closed: enabled, speed latch closed, wheel turning forward (a one-way-voltage
     /// chopper cannot hold current in reverse) and, if SOC limits the drive, charge left.
     clutch_closed: bool,
@@ -302,12 +342,13 @@ struct OperatingPoint {
 impl OperatingPoint {
     fn new(p: &MotorParams, x: &MotorState, u: &MotorInputs) -> Self {
         let speed_latch = next_speed_latch(p, x.engaged, u.omega_wheel);
-        let charge_left = !p.soc_limits_drive || state_of_charge(p, x.e_elec) > 0.0;
+        let charge_left = charge_left(p, x);
         let clutch_closed = u.enable && speed_latch && u.omega_wheel > 0.0 && charge_left;
         let slope = p.r - p.l / p.tau_i;
         if !clutch_closed {
             return Self {
                 speed_latch,
+                charge_left,
                 clutch_closed,
                 omega_m: 0.0,
                 back_emf: 0.0,
@@ -331,6 +372,7 @@ impl OperatingPoint {
             .min(i_lim);
         Self {
             speed_latch,
+            charge_left,
             clutch_closed,
             omega_m,
             back_emf,
@@ -339,6 +381,18 @@ impl OperatingPoint {
             i_ref,
             u_ss: back_emf + p.r * i_ref,
             slope,
+        }
+    }
+
+    /// The operating point at `next`, the state a step from this one's state reached with
+    /// the same inputs: the same one, since the latch it stored is already `next.engaged`
+    /// (the latch rule is idempotent at a fixed speed) and nothing else of the state enters,
+    /// unless the step used up the last charge.
+    fn after(self, p: &MotorParams, next: &MotorState, u: &MotorInputs) -> Self {
+        if charge_left(p, next) == self.charge_left {
+            self
+        } else {
+            OperatingPoint::new(p, next, u)
         }
     }
 

@@ -870,3 +870,33 @@ fn an_initial_current_beyond_the_limit_is_refused_naming_i0() {
     };
     p.validate().unwrap();
 }
+
+/// `step_outputs` is `step` then `outputs` to the bit, through tracking, saturation,
+/// regeneration, declutching and the step that empties the battery (where the operating point
+/// of the step no longer serves the outputs).
+#[test]
+fn step_outputs_is_step_then_outputs_to_the_bit() {
+    let p = MotorParams {
+        soc0: 0.002,
+        e_bat: 2.0e5,
+        soc_limits_drive: true,
+        ..params()
+    };
+    let mut x = MotorState::initial(&p);
+    let mut emptied = false;
+    for k in 0..3000 {
+        let t = k as f64 * 1e-3;
+        let u = MotorInputs {
+            tau_cmd: 900.0 * (7.0 * t).sin(),
+            enable: k % 700 < 650,
+            omega_wheel: 120.0 * (1.3 * t).sin() + 20.0,
+        };
+        let (a, ya) = step_outputs(&p, &x, &u, H_DEFAULT).unwrap();
+        let b = step(&p, &x, &u, H_DEFAULT).unwrap();
+        let yb = outputs(&p, &b, &u);
+        assert_eq!(format!("{a:?} {ya:?}"), format!("{b:?} {yb:?}"), "step {k}");
+        emptied |= charge_left(&p, &x) && !charge_left(&p, &a);
+        x = a;
+    }
+    assert!(emptied, "the run never emptied the battery");
+}

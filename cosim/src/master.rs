@@ -11,9 +11,10 @@
 //!   propagation once more; the first recorded row;
 //! * step `n` at `t = t0 + n·h` (a product, never a running sum): Gauss–Seidel — per FMU in
 //!   order gather, `fmi2SetReal`, `fmi2SetBoolean` only when a Boolean input changed,
-//!   `fmi2DoStep(t, h, true)`, `fmi2GetReal`, `fmi2GetBoolean`; Jacobi — all gathers, all sets,
-//!   all steps, all gets; then the table-driven signals at `t_{n+1}`; every `every` steps a
-//!   recorded row; `stop_when` checked after the row;
+//!   `fmi2DoStep(t, h, true)`, `fmi2GetReal`, `fmi2GetBoolean`; Jacobi — all gathers, then
+//!   per FMU the same set, step and get (the Python master makes all sets, all steps, all gets:
+//!   the same calls on each instance, and instances share nothing); then the table-driven
+//!   signals at `t_{n+1}`; every `every` steps a recorded row; `stop_when` checked after the row;
 //! * `fmi2Terminate` for all, `fmi2FreeInstance` (drop).
 //!
 //! A status Warning goes on (the FMU logged why); Discard, Error, Fatal stop the run with
@@ -317,6 +318,7 @@ pub fn execute(plan: &Plan, opts: Options) -> Result<RunResult> {
     let mut n_done = n_steps;
     let mut stopped = false;
     let mut rows = 1usize;
+    let mut to_record = every;
     let order = &plan.order;
     let clock = match plan.clock {
         crate::spec::Clock::Grid => None,
@@ -339,25 +341,30 @@ pub fn execute(plan: &Plan, opts: Options) -> Result<RunResult> {
                 }
             }
             crate::spec::Ordering::Jacobi => {
+                // Every input is taken from the outputs at t before any FMU steps; then each
+                // FMU is set, stepped and read in turn, as in Gauss–Seidel: the same calls on
+                // each instance, with one FMU's code and data hot at a time. (With three passes
+                // over all four FMUs, Jacobi ran ≈ 6 % slower than Gauss–Seidel at the same
+                // instruction count: 886× against 943× real time, bench_native.py.)
                 for &k in order {
                     b.gather(plan, k);
                 }
                 for &k in order {
-                    set_inputs(&cx, &mut insts[k], &mut b, k, t, false)?;
-                }
-                for &k in order {
-                    cx.check(k, insts[k].do_step(t, h, true), "fmi2DoStep", t)?;
-                }
-                for &k in order {
-                    get_outputs(&cx, &mut insts[k], &mut b, k, t)?;
+                    let inst = &mut insts[k];
+                    set_inputs(&cx, inst, &mut b, k, t, false)?;
+                    cx.check(k, inst.do_step(t, h, true), "fmi2DoStep", t)?;
+                    get_outputs(&cx, inst, &mut b, k, t)?;
                 }
             }
         }
         for (slot, col) in &varying {
             b.vals[*slot] = col[n + 1];
         }
-        let on_grid = (n + 1) % every == 0;
+        // a countdown, not (n + 1) % every: no integer division in every step
+        to_record -= 1;
+        let on_grid = to_record == 0;
         if on_grid {
+            to_record = every;
             record_row(&b, &mut columns);
             rows += 1;
         }

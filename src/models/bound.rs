@@ -1,7 +1,8 @@
 //! Every FMU of the project is the same binding: parameters `p`, inputs `u`, state `x`,
 //! outputs `y` of a physics model of the shape `physics/mod.rs` describes. [`Bound`] is that
-//! binding once; a model file only declares its [`Physics`] (four functions), its
-//! `ModelInfo` and its variable table.
+//! binding once; a model file only says, in one [`bind!`] call, its `ModelInfo` and the two
+//! things the FMUs differ in (how its step is called, how much work a step takes): the rest
+//! of its [`Physics`] and its variable table come from the physics module's shape.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -30,6 +31,108 @@ pub struct Work {
     pub parameter: &'static str,
     pub length: f64,
 }
+
+impl Work {
+    /// `h / length` sub-steps of the parameter `parameter` = `length` (the car's and the
+    /// trailer's RK4 sub-step `h_int`).
+    #[inline]
+    pub fn sub_steps(parameter: &'static str, length: f64, h: f64) -> Option<Work> {
+        Some(Work {
+            substeps: h / length,
+            parameter,
+            length,
+        })
+    }
+}
+
+/// One FMU's binding, as its model file declares it:
+///
+/// ```text
+/// bind! {
+///     /// doc of the physics type
+///     CarPhysics, Car = car::{CarParams, CarInputs, CarState, CarOutputs};
+///     info: ModelInfo { … };
+///     fn step(p, x, u, _t, h) { car::step(p, x, u, h) }
+///     fn work(p, _x, _t, h) { Work::sub_steps("h_int", p.h_int, h) }
+/// }
+/// ```
+///
+/// gives the zero-sized `CarPhysics` with its [`Physics`] (the parameters' `validate`, the
+/// state's `initial`, the module's `outputs`, the variable table declared with the
+/// parameters, the `ModelInfo`, and the functions as written, typed by the binding:
+/// `step(p, x, u, t, h)`, `work(p, x, t, h)` and, where a model has its own,
+/// `step_outputs(p, x, u, t, h)` after `step`) and `Car = Bound<CarPhysics>`, the FMU's model.
+/// Every physics module has that shape (`physics/mod.rs`), so what differs between the FMUs
+/// is only what the call says.
+macro_rules! bind {
+    (
+        $(#[$attr:meta])*
+        $physics:ident, $model:ident = $module:ident::{$params:ident, $inputs:ident, $state:ident, $outputs:ident};
+        info: $info:expr;
+        fn step($p:ident, $x:ident, $u:ident, $t:ident, $h:ident) $step:block
+        $(fn step_outputs($sp:ident, $sx:ident, $su:ident, $st:ident, $sh:ident) $step_outputs:block)?
+        $(#[$work_attr:meta])*
+        fn work($wp:ident, $wx:ident, $wt:ident, $wh:ident) $work:block
+    ) => {
+        $(#[$attr])*
+        #[derive(Debug, Clone)]
+        pub struct $physics;
+
+        pub type $model = $crate::models::bound::Bound<$physics>;
+
+        static INFO: $crate::fmi2::model::ModelInfo = $info;
+
+        static TABLE: $crate::fmi2::table::Table<$model> =
+            $crate::fmi2::table::Table::declared::<$params>();
+
+        impl $crate::models::bound::Physics for $physics {
+            type Params = $params;
+            type Inputs = $inputs;
+            type State = $state;
+            type Outputs = $outputs;
+
+            fn info() -> &'static $crate::fmi2::model::ModelInfo {
+                &INFO
+            }
+            fn table() -> &'static $crate::fmi2::table::Table<$model> {
+                &TABLE
+            }
+            fn validate(p: &$params) -> Result<(), $crate::physics::ParamError> {
+                p.validate()
+            }
+            fn initial(p: &$params) -> $state {
+                $state::initial(p)
+            }
+            fn step(
+                $p: &$params,
+                $x: &$state,
+                $u: &$inputs,
+                $t: f64,
+                $h: f64,
+            ) -> Result<$state, $crate::physics::NonFinite> $step
+            fn outputs(p: &$params, x: &$state, u: &$inputs) -> $outputs {
+                $module::outputs(p, x, u)
+            }
+            $(
+                fn step_outputs(
+                    $sp: &$params,
+                    $sx: &$state,
+                    $su: &$inputs,
+                    $st: f64,
+                    $sh: f64,
+                ) -> Result<($state, $outputs), $crate::physics::NonFinite> $step_outputs
+            )?
+            $(#[$work_attr])*
+            fn work(
+                $wp: &$params,
+                $wx: &$state,
+                $wt: f64,
+                $wh: f64,
+            ) -> Option<$crate::models::bound::Work> $work
+        }
+    };
+}
+pub(crate) use bind;
 
 /// A physics model as the binding sees it.
 pub trait Physics: Clone + std::fmt::Debug + Send + 'static {

@@ -203,75 +203,49 @@ macro_rules! __decl_opts {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __decl_opt {
-    (min $v:expr) => {
-        Some($v)
-    };
-    (max $v:expr) => {
-        Some($v)
-    };
-    (display $v:expr) => {
-        Some($v)
-    };
-    (plausible $v:expr) => {
-        Some($v)
-    };
     (depends $v:expr) => {
         &$v
     };
     (init $v:expr) => {
         &$v
     };
+    // min, max, display, plausible (an unknown option is refused by `Opts`, which has no
+    // such field)
+    ($k:ident $v:expr) => {
+        Some($v)
+    };
 }
 
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __decl_var {
-    ($H:ident $vr:tt param $f:ident $n:literal $u:literal $d:literal {$($o:tt)*}) => {
+    // One row of the table: its kind, the part of the instance holding the field (through
+    // `decl::Parts`) and the setter (parameters and inputs only).
+    (@var $H:ident $vr:tt $kind:ident $part:ident $f:ident $n:literal $u:literal $d:literal
+     {$($o:tt)*} $set:expr) => {
         $crate::decl::Var::new(
             $vr,
             $n,
-            $crate::decl::Kind::Parameter,
+            $crate::decl::Kind::$kind,
             $u,
             $d,
             $crate::__decl_opts!($($o)*),
-            |h: &$H| $crate::decl::Parts::params(h).$f,
-            Some(|h: &mut $H, v| $crate::decl::Parts::params_mut(h).$f = v),
+            |h: &$H| $crate::decl::Parts::$part(h).$f,
+            $set,
         )
     };
-    ($H:ident $vr:tt input $f:ident $n:literal $u:literal $d:literal {$($o:tt)*}) => {
-        $crate::decl::Var::new(
-            $vr,
-            $n,
-            $crate::decl::Kind::Input,
-            $u,
-            $d,
-            $crate::__decl_opts!($($o)*),
-            |h: &$H| $crate::decl::Parts::inputs(h).$f,
-            Some(|h: &mut $H, v| $crate::decl::Parts::inputs_mut(h).$f = v),
-        )
+    ($H:ident $vr:tt param $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Parameter params $f $($row)*
+            Some(|h: &mut $H, v| $crate::decl::Parts::params_mut(h).$f = v))
     };
-    ($H:ident $vr:tt output $f:ident $n:literal $u:literal $d:literal {$($o:tt)*}) => {
-        $crate::decl::Var::new(
-            $vr,
-            $n,
-            $crate::decl::Kind::Output,
-            $u,
-            $d,
-            $crate::__decl_opts!($($o)*),
-            |h: &$H| $crate::decl::Parts::outputs(h).$f,
-            None,
-        )
+    ($H:ident $vr:tt input $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Input inputs $f $($row)*
+            Some(|h: &mut $H, v| $crate::decl::Parts::inputs_mut(h).$f = v))
     };
-    ($H:ident $vr:tt discrete_output $f:ident $n:literal $u:literal $d:literal {$($o:tt)*}) => {
-        $crate::decl::Var::new(
-            $vr,
-            $n,
-            $crate::decl::Kind::DiscreteOutput,
-            $u,
-            $d,
-            $crate::__decl_opts!($($o)*),
-            |h: &$H| $crate::decl::Parts::outputs(h).$f,
-            None,
-        )
+    ($H:ident $vr:tt output $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Output outputs $f $($row)* None)
+    };
+    ($H:ident $vr:tt discrete_output $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr DiscreteOutput outputs $f $($row)* None)
     };
 }

@@ -69,38 +69,27 @@ pub fn rk4_step<const N: usize, F: Rhs<N>>(x: &SVector<f64, N>, h: f64, f: &F) -
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
-// fdlibm's constants exactly as published (the decimal literals carry more digits than an
-// f64 holds; `fdlibm_constants_have_their_published_bits` checks the bits).
+/// fdlibm's constants exactly as published (the decimal literals carry more digits than an
+/// f64 holds; `fdlibm_constants_have_their_published_bits` checks the bits).
 #[allow(clippy::excessive_precision)]
-const K_S1: f64 = -1.666_666_666_666_663_243_48e-1; // 0xBFC55555_55555549
-#[allow(clippy::excessive_precision)]
-const K_S2: f64 = 8.333_333_333_322_489_461_24e-3; // 0x3F811111_1110F8A6
-#[allow(clippy::excessive_precision)]
-const K_S3: f64 = -1.984_126_982_985_794_931_34e-4; // 0xBF2A01A0_19C161D5
-#[allow(clippy::excessive_precision)]
-const K_S4: f64 = 2.755_731_370_707_006_767_89e-6; // 0x3EC71DE3_57B1FE7D
-#[allow(clippy::excessive_precision)]
-const K_S5: f64 = -2.505_076_025_340_686_341_95e-8; // 0xBE5AE5E6_8A2B9CEB
-#[allow(clippy::excessive_precision)]
-const K_S6: f64 = 1.589_690_995_211_550_102_21e-10; // 0x3DE5D93A_5ACFD57C
-#[allow(clippy::excessive_precision)]
-const K_C1: f64 = 4.166_666_666_666_660_190_37e-2; // 0x3FA55555_5555554C
-#[allow(clippy::excessive_precision)]
-const K_C2: f64 = -1.388_888_888_887_410_957_49e-3; // 0xBF56C16C_16C15177
-#[allow(clippy::excessive_precision)]
-const K_C3: f64 = 2.480_158_728_947_672_941_78e-5; // 0x3EFA01A0_19CB1590
-#[allow(clippy::excessive_precision)]
-const K_C4: f64 = -2.755_731_435_139_066_330_35e-7; // 0xBE927E4F_809C52AD
-#[allow(clippy::excessive_precision)]
-const K_C5: f64 = 2.087_572_321_298_174_827_90e-9; // 0x3E21EE9E_BDB4B1C4
-#[allow(clippy::excessive_precision)]
-const K_C6: f64 = -1.135_964_755_778_819_482_65e-11; // 0xBDA8FAE9_BE8838D4
-#[allow(clippy::excessive_precision)]
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // 0x3FF921FB_54400000
-#[allow(clippy::excessive_precision)]
-const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // 0x3DD0B461_1A600000
-#[allow(clippy::excessive_precision)]
-const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21; // 0x3BA3198A_2E000000
+mod fdlibm {
+    pub const K_S1: f64 = -1.666_666_666_666_663_243_48e-1; // 0xBFC55555_55555549
+    pub const K_S2: f64 = 8.333_333_333_322_489_461_24e-3; // 0x3F811111_1110F8A6
+    pub const K_S3: f64 = -1.984_126_982_985_794_931_34e-4; // 0xBF2A01A0_19C161D5
+    pub const K_S4: f64 = 2.755_731_370_707_006_767_89e-6; // 0x3EC71DE3_57B1FE7D
+    pub const K_S5: f64 = -2.505_076_025_340_686_341_95e-8; // 0xBE5AE5E6_8A2B9CEB
+    pub const K_S6: f64 = 1.589_690_995_211_550_102_21e-10; // 0x3DE5D93A_5ACFD57C
+    pub const K_C1: f64 = 4.166_666_666_666_660_190_37e-2; // 0x3FA55555_5555554C
+    pub const K_C2: f64 = -1.388_888_888_887_410_957_49e-3; // 0xBF56C16C_16C15177
+    pub const K_C3: f64 = 2.480_158_728_947_672_941_78e-5; // 0x3EFA01A0_19CB1590
+    pub const K_C4: f64 = -2.755_731_435_139_066_330_35e-7; // 0xBE927E4F_809C52AD
+    pub const K_C5: f64 = 2.087_572_321_298_174_827_90e-9; // 0x3E21EE9E_BDB4B1C4
+    pub const K_C6: f64 = -1.135_964_755_778_819_482_65e-11; // 0xBDA8FAE9_BE8838D4
+    pub const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // 0x3FF921FB_54400000
+    pub const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // 0x3DD0B461_1A600000
+    pub const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21; // 0x3BA3198A_2E000000
+}
+use fdlibm::*;
 
 /// `(sin x, cos x)` for |x| ≤ π/4 (+ rounding): the minimax polynomials of fdlibm's
 /// `__kernel_sin` / `__kernel_cos` (degree 13 / 14, error < 2⁻⁵⁸ on the interval; cos with

@@ -9,6 +9,7 @@ use super::logger::Logger;
 use super::model::Model;
 use super::states::State;
 use super::table::{Column, Meta};
+use crate::decl::{Value, Var};
 use crate::num::Num;
 
 /// Why a call was refused, with the status to return. The ABI wrapper logs it, prefixed by
@@ -424,81 +425,68 @@ fn refusal<M, T: Copy, C: Copy, V: Access<M, T>>(
     ))
 }
 
-impl<M> Access<M, f64> for super::table::RealVar<M> {
+/// What the FMI types differ in for get and set: their name in messages and why a value
+/// outside a variable's bounds is refused.
+pub trait FmiValue: Value {
+    const TYPE_NAME: &'static str;
+    /// Why `v`, which `var` does not admit, is refused.
+    fn why_refused<M>(var: &Var<M, Self>, v: Self) -> String;
+}
+
+impl FmiValue for f64 {
     const TYPE_NAME: &'static str = "Real";
-    fn meta(&self) -> &Meta {
-        &self.meta
-    }
-    fn get(&self, m: &M) -> f64 {
-        (self.get)(m)
-    }
-    fn setter(&self) -> Option<fn(&mut M, f64)> {
-        self.set
-    }
-    #[inline(always)]
-    fn admits(&self, v: f64) -> bool {
-        // An absent bound is ±f64::MAX: NaN and ±∞ fail the same two comparisons.
-        v >= self.range.0 && v <= self.range.1
-    }
-    fn reject(&self, v: f64) -> Option<String> {
-        if self.admits(v) {
-            return None;
-        }
-        Some(match (self.min, self.max) {
+    fn why_refused<M>(var: &Var<M, f64>, v: f64) -> String {
+        match (var.min, var.max) {
             _ if !v.is_finite() => format!("value {v} is not finite"),
             (Some(min), _) if v < min => {
-                format!("value {} is below min = {} {}", Num(v), Num(min), self.unit)
+                format!("value {} is below min = {} {}", Num(v), Num(min), var.unit)
             }
             _ => format!(
                 "value {} is above max = {} {}",
                 Num(v),
-                Num(self.max.unwrap_or(f64::MAX)),
-                self.unit
+                Num(var.max.unwrap_or(f64::MAX)),
+                var.unit
             ),
-        })
-    }
-}
-
-impl<M> Access<M, i32> for super::table::IntegerVar<M> {
-    const TYPE_NAME: &'static str = "Integer";
-    fn meta(&self) -> &Meta {
-        &self.meta
-    }
-    fn get(&self, m: &M) -> i32 {
-        (self.get)(m)
-    }
-    fn setter(&self) -> Option<fn(&mut M, i32)> {
-        self.set
-    }
-    #[inline(always)]
-    fn admits(&self, v: i32) -> bool {
-        v >= self.range.0 && v <= self.range.1
-    }
-    fn reject(&self, v: i32) -> Option<String> {
-        match (self.min, self.max) {
-            (Some(min), _) if v < min => Some(format!("value {v} is below min = {min}")),
-            (_, Some(max)) if v > max => Some(format!("value {v} is above max = {max}")),
-            _ => None,
         }
     }
 }
 
-impl<M> Access<M, bool> for super::table::BooleanVar<M> {
+impl FmiValue for i32 {
+    const TYPE_NAME: &'static str = "Integer";
+    fn why_refused<M>(var: &Var<M, i32>, v: i32) -> String {
+        match var.min {
+            Some(min) if v < min => format!("value {v} is below min = {min}"),
+            _ => format!("value {v} is above max = {}", var.max.unwrap_or(i32::MAX)),
+        }
+    }
+}
+
+impl FmiValue for bool {
     const TYPE_NAME: &'static str = "Boolean";
+    /// (Never called: every Boolean is admitted.)
+    fn why_refused<M>(_: &Var<M, bool>, v: bool) -> String {
+        format!("value {v} is not a Boolean")
+    }
+}
+
+impl<M, T: FmiValue> Access<M, T> for Var<M, T> {
+    const TYPE_NAME: &'static str = T::TYPE_NAME;
     fn meta(&self) -> &Meta {
         &self.meta
     }
-    fn get(&self, m: &M) -> bool {
+    fn get(&self, m: &M) -> T {
         (self.get)(m)
     }
-    fn setter(&self) -> Option<fn(&mut M, bool)> {
+    fn setter(&self) -> Option<fn(&mut M, T)> {
         self.set
     }
     #[inline(always)]
-    fn admits(&self, _: bool) -> bool {
-        true
+    fn admits(&self, v: T) -> bool {
+        // An absent bound is the type's extreme (for a Real ±f64::MAX: NaN and ±∞ fail the
+        // same two comparisons; every Boolean passes).
+        v >= self.range.0 && v <= self.range.1
     }
-    fn reject(&self, _: bool) -> Option<String> {
-        None
+    fn reject(&self, v: T) -> Option<String> {
+        (!self.admits(v)).then(|| T::why_refused(self, v))
     }
 }

@@ -60,24 +60,19 @@ macro_rules! declare {
             $hp $hu $hy $p [$($u)* [$f $t ($d) $n $unit $desc]] $y $r $i $b
             $($rest)*);
     };
-    (@row $hp:tt $hu:tt $hy:tt $p:tt $u:tt [$($y:tt)*] $r:tt $i:tt $b:tt
-     output $f:ident : $t:ident, $n:literal, $unit:literal, $desc:literal
-     $({ $($o:tt)* })? ; $($rest:tt)*) => {
-        $crate::declare!(@typed $t [output $f $n $unit $desc { $($($o)*)? }]
-            $hp $hu $hy $p $u [$($y)* [$f $t $n $unit $desc]] $r $i $b
-            $($rest)*);
-    };
-    (@row $hp:tt $hu:tt $hy:tt $p:tt $u:tt [$($y:tt)*] $r:tt $i:tt $b:tt
-     discrete_output $f:ident : $t:ident, $n:literal, $unit:literal, $desc:literal
-     $({ $($o:tt)* })? ; $($rest:tt)*) => {
-        $crate::declare!(@typed $t [discrete_output $f $n $unit $desc { $($($o)*)? }]
-            $hp $hu $hy $p $u [$($y)* [$f $t $n $unit $desc]] $r $i $b
-            $($rest)*);
-    };
     // A removed variable keeps its value reference: nothing else may take it.
     (@row $hp:tt $hu:tt $hy:tt $p:tt $u:tt $y:tt $r:tt $i:tt $b:tt
      retired $t:ident $n:literal ; $($rest:tt)*) => {
         $crate::declare!(@typed $t [retired] $hp $hu $hy $p $u $y $r $i $b $($rest)*);
+    };
+    // `output` or `discrete_output` (no default; any other word is refused here).
+    (@row $hp:tt $hu:tt $hy:tt $p:tt $u:tt [$($y:tt)*] $r:tt $i:tt $b:tt
+     $kind:ident $f:ident : $t:ident, $n:literal, $unit:literal, $desc:literal
+     $({ $($o:tt)* })? ; $($rest:tt)*) => {
+        $crate::__decl_output_kind!($kind);
+        $crate::declare!(@typed $t [$kind $f $n $unit $desc { $($($o)*)? }]
+            $hp $hu $hy $p $u [$($y)* [$f $t $n $unit $desc]] $r $i $b
+            $($rest)*);
     };
 
     (@typed real [retired] $hp:tt $hu:tt $hy:tt $p:tt $u:tt $y:tt
@@ -118,18 +113,8 @@ macro_rules! declare {
      [[$([$iv:tt $($irow:tt)*])*] $ic:tt]
      [[$([$bv:tt $($brow:tt)*])*] $bc:tt]
     ) => {
-        $(#[$pa])*
-        #[derive(Clone, Copy, Debug, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
-        pub struct $P {
-            $(#[doc = concat!($pdesc, " (`", $pn, "`, ", $punit, ")")] pub $pf: $crate::__decl_ty!($pt),)*
-        }
-
-        impl ::core::default::Default for $P {
-            /// The declared defaults.
-            fn default() -> Self {
-                Self { $($pf: $pd,)* }
-            }
-        }
+        $crate::__decl_struct!([$(#[$pa])*] $P "The declared defaults."
+            $([$pf $pt ($pd) $pn $punit $pdesc])*);
 
         impl $P {
             /// Every parameter finite and within its declared bounds; the error names the
@@ -140,24 +125,11 @@ macro_rules! declare {
             }
         }
 
-        $(#[$ua])*
-        #[derive(Clone, Copy, Debug, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
-        pub struct $U {
-            $(#[doc = concat!($udesc, " (`", $un, "`, ", $uunit, ")")] pub $uf: $crate::__decl_ty!($ut),)*
-        }
+        $crate::__decl_struct!([$(#[$ua])*] $U "The declared start values."
+            $([$uf $ut ($ud) $un $uunit $udesc])*);
 
-        impl ::core::default::Default for $U {
-            /// The declared start values.
-            fn default() -> Self {
-                Self { $($uf: $ud,)* }
-            }
-        }
-
-        $(#[$ya])*
-        #[derive(Clone, Copy, Debug, Default, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
-        pub struct $Y {
-            $(#[doc = concat!($ydesc, " (`", $yn, "`, ", $yunit, ")")] pub $yf: $crate::__decl_ty!($yt),)*
-        }
+        $crate::__decl_struct!([$(#[$ya])*] $Y "Zero (outputs have no start value)."
+            $([$yf $yt (::core::default::Default::default()) $yn $yunit $ydesc])*);
 
         impl<H: 'static + $crate::decl::Parts<Params = $P, Inputs = $U, Outputs = $Y>> $crate::decl::Declared<H> for $P {
             const REALS: &'static [$crate::decl::Var<H, f64>] =
@@ -168,6 +140,36 @@ macro_rules! declare {
                 &[$($crate::__decl_var!(H $bv $($brow)*),)*];
         }
     };
+}
+
+/// A struct of declared fields (a row's description, FMI name and unit as the field's doc)
+/// and its `Default` of the given values.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __decl_struct {
+    ([$(#[$a:meta])*] $S:ident $what:literal
+     $([$f:ident $t:ident ($d:expr) $n:literal $unit:literal $desc:literal])*) => {
+        $(#[$a])*
+        #[derive(Clone, Copy, Debug, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
+        pub struct $S {
+            $(#[doc = concat!($desc, " (`", $n, "`, ", $unit, ")")] pub $f: $crate::__decl_ty!($t),)*
+        }
+
+        impl ::core::default::Default for $S {
+            #[doc = $what]
+            fn default() -> Self {
+                Self { $($f: $d,)* }
+            }
+        }
+    };
+}
+
+/// Accepts the two kinds of output rows and nothing else.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __decl_output_kind {
+    (output) => {};
+    (discrete_output) => {};
 }
 
 #[doc(hidden)]

@@ -204,9 +204,9 @@ impl<P: Physics> crate::decl::Parts for Bound<P> {
 }
 
 impl<P: Physics> Bound<P> {
-    /// Whether the outputs `y` at state `x` and the current inputs are all finite (contract
-    /// §7.2); otherwise the first non-finite one, by its table name. By reference, so that
-    /// the step's new state and outputs are moved into `self` once.
+    /// Whether the outputs `y` at state `x` and the current inputs are all finite
+    /// (contract §7.2); otherwise the first non-finite one, by its table name. By reference,
+    /// so that the step's new state and outputs are moved into `self` once.
     #[inline]
     fn check_outputs(&self, x: &P::State, y: &P::Outputs) -> Result<(), String> {
         if finite::all_finite(y) {

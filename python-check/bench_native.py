@@ -23,7 +23,7 @@ reported.
 3. Instructions per system step (callgrind, independent of the load): ``cosim run`` of the
    archive for T and 2T, the difference over the extra steps; the part inside the four FMU
    libraries, beside the sum of the four FMUs' set + doStep + get cycles of
-   docs/performance.md, "The get/set fast path" (1425 + 1681 + 2230 + 2843 = 8179 instructions).
+   docs/performance.md, "Fewer instructions in the step" (1293 + 1729 + 2201 + 2869 = 8091).
 """
 
 from __future__ import annotations
@@ -47,7 +47,8 @@ from trailersim import native, prepare  # noqa: E402
 from trailersim.ssp import engines  # noqa: E402
 from trailersim.ssp.export import export  # noqa: E402
 
-CYCLES = {"motor": 1425, "hitch": 1681, "car": 2230, "trailer": 2843}   # docs/performance.md
+# set + doStep + get per FMU, the `ir ... cycle` route of docs/performance.md
+CYCLES = {"motor": 1293, "hitch": 1729, "car": 2201, "trailer": 2869}
 RECORD10 = ["car.x", "car.y", "car.psi", "car.vx", "trailer.psi", "trailer.vx",
             "hitch.F_axial", "hitch.phi", "motor.tau_wheel", "hitch.tau_cmd"]
 
@@ -156,14 +157,19 @@ def section_batch(a):
 
 
 def callgrind(ssp, stop, out):
+    """(total, inside the FMU libraries, the master's own) instructions of one run.
+
+    callgrind_annotate shows a function name once, under one of the objects that define it
+    (the four FMUs and cosim share names such as ``fmi2SetReal`` or allocator internals), and
+    which one can change between runs; so the master is counted by its own code's names
+    (``cosim::``), libm/libc by their objects, and the FMUs are the rest."""
     cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
            str(native.binary()), "run", str(ssp), "--stop", str(stop), "--record", "",
            "--ordering", "jacobi", "--no-progress"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     ann = subprocess.run(["callgrind_annotate", "--threshold=100", str(out)], check=True,
                          capture_output=True, text=True).stdout
-    total = fmu = own = 0
-    exe = str(native.binary().resolve())
+    total = system = own = 0
     for line in ann.splitlines():
         m = re.match(r"\s*([\d,]+)\s+(?:\([^)]*\)\s+)?(.*)", line)
         if not m:
@@ -171,11 +177,11 @@ def callgrind(ssp, stop, out):
         n = int(m.group(1).replace(",", ""))
         if "PROGRAM TOTALS" in line:
             total = n
-        elif "/binaries/linux64/" in m.group(2):
-            fmu += n
-        elif m.group(2).rstrip().endswith(f"[{exe}]"):
+        elif re.search(r"\[/\S*/lib(?:m|c)\.so[.\d]*\]\s*$", m.group(2)):
+            system += n
+        elif "???:cosim::" in m.group(2) or "cosim/src/" in m.group(2):
             own += n
-    return total, fmu, own
+    return total, total - system - own, own
 
 
 def section_callgrind(a, ssp):

@@ -273,12 +273,15 @@ impl<P: Physics> Model for Bound<P> {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         // A pure step and its outputs: on error self is untouched, as the layer requires.
-        let (x, y) = P::step_outputs(&self.p, &self.x, &self.u, t, h).map_err(|e| e.to_string())?;
-        self.check_outputs(&x, &y)
-            .map_err(|why| format!("the step would make {why}"))?;
-        self.x = x;
-        self.y = y;
-        Ok(())
+        match P::step_outputs(&self.p, &self.x, &self.u, t, h) {
+            Ok((x, y)) if finite::all_finite(&y) => {
+                self.x = x;
+                self.y = y;
+                Ok(())
+            }
+            Ok((x, y)) => Err(format!("the step would make {}", self.non_finite_output(&x, &y))),
+            Err(e) => Err(e.to_string()),
+        }
     }
 
     fn check_restored(&self, initialised: bool) -> Result<(), String> {

@@ -19,6 +19,9 @@ bind! {
     fn step(p, x, u, _t, h) {
         trailer::step(p, x, u, h)
     }
+    fn step_outputs(p, x, u, _t, h) {
+        trailer::step_outputs(p, x, u, h)
+    }
     fn work(p, _x, _t, h) {
         Work::sub_steps("h_int", p.h_int, h)
     }

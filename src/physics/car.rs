@@ -421,13 +421,36 @@ fn substep(
 /// resulting state (the first offending state named: x, y, psi, vx, vy, r, int_err).
 pub fn step(p: &CarParams, x: &CarState, u: &CarInputs, h: f64) -> Result<CarState, NonFinite> {
     check_step(h)?;
+    check_inputs(u)?;
+    advance_held(p, x, &Held::new(p, u), h)
+}
+
+/// [`step`] and the [`outputs`] at its end, the same numbers as calling both, with the held
+/// inputs' [`Held`] built once; the FMU's fmi2DoStep calls this.
+pub fn step_outputs(
+    p: &CarParams,
+    x: &CarState,
+    u: &CarInputs,
+    h: f64,
+) -> Result<(CarState, CarOutputs), NonFinite> {
+    check_step(h)?;
+    check_inputs(u)?;
+    let k = Held::new(p, u);
+    let next = advance_held(p, x, &k, h)?;
+    Ok((next, outputs_held(p, &next, &k)))
+}
+
+fn check_inputs(u: &CarInputs) -> Result<(), NonFinite> {
     check_finite(
         &["delta", "v_ref", "F_hitch_x", "F_hitch_y"],
         &[u.delta, u.v_ref, u.f_hitch_x, u.f_hitch_y],
-    )?;
-    let k = Held::new(p, u);
-    let first = |s: &SVector<f64, 7>| clip_at(p, &k, s);
-    advance(x, h, p.h_int, first, |s, c, hs| substep(p, &k, s, c, hs))
+    )
+}
+
+#[inline(always)]
+fn advance_held(p: &CarParams, x: &CarState, k: &Held, h: f64) -> Result<CarState, NonFinite> {
+    let first = |s: &SVector<f64, 7>| clip_at(p, k, s);
+    advance(x, h, p.h_int, first, |s, c, hs| substep(p, k, s, c, hs))
 }
 
 /// The time derivative ẋ of the car's state at `x` with inputs `u` (the right-hand side of §1
@@ -448,8 +471,12 @@ pub fn derivative(p: &CarParams, x: &CarState, u: &CarInputs) -> CarState {
 /// creeps below its demand (spec §8.2: it cancels every other force). All else is a function
 /// of state.
 pub fn outputs(p: &CarParams, x: &CarState, u: &CarInputs) -> CarOutputs {
-    let k = Held::new(p, u);
-    let (d, f_trac) = rhs(p, &k, &k.frame(x.psi), &x.to_vector(), None);
+    outputs_held(p, x, &Held::new(p, u))
+}
+
+#[inline(always)]
+fn outputs_held(p: &CarParams, x: &CarState, k: &Held) -> CarOutputs {
+    let (d, f_trac) = rhs(p, k, &k.frame(x.psi), &x.to_vector(), None);
     let ball = axis_point((x.x, x.y), (d[0], d[1]), x.psi, x.r, -p.c_h);
     planar_outputs!(CarOutputs from x {
         hitch_x: ball.x,

@@ -392,6 +392,29 @@ pub(super) mod testing {
         worst
     }
 
+    /// A model's fused `step_outputs` along `n` steps of `h` with the inputs `inputs(k)` is
+    /// its `step` then `outputs` to the bit (the Debug forms of f64 differ for different
+    /// bits, -0.0 included).
+    pub fn assert_fused_step_is_step_then_outputs<P, I, S: std::fmt::Debug, Y: std::fmt::Debug>(
+        p: &P,
+        mut x: S,
+        n: usize,
+        h: f64,
+        inputs: impl Fn(usize) -> I,
+        step: fn(&P, &S, &I, f64) -> Result<S, NonFinite>,
+        outputs: fn(&P, &S, &I) -> Y,
+        fused: fn(&P, &S, &I, f64) -> Result<(S, Y), NonFinite>,
+    ) {
+        for k in 0..n {
+            let u = inputs(k);
+            let (a, ya) = fused(p, &x, &u, h).unwrap();
+            let b = step(p, &x, &u, h).unwrap();
+            let yb = outputs(p, &b, &u);
+            assert_eq!(format!("{a:?} {ya:?}"), format!("{b:?} {yb:?}"), "step {k}");
+            x = a;
+        }
+    }
+
     /// The ground position (X, Y) of a planar state.
     pub fn position<S: PlanarState<N>, const N: usize>(s: S) -> (f64, f64) {
         let v = s.to_vector();

@@ -308,6 +308,27 @@ pub fn step(
     h: f64,
 ) -> Result<TrailerState, NonFinite> {
     check_step(h)?;
+    check_inputs(u)?;
+    advance_held(p, x, &Held::new(p, u), h)
+}
+
+/// [`step`] and the [`outputs`] at its end, the same numbers as calling both, with the held
+/// inputs' [`Held`] (its divisions and the steering angle's sin/cos) built once; the FMU's
+/// fmi2DoStep calls this.
+pub fn step_outputs(
+    p: &TrailerParams,
+    x: &TrailerState,
+    u: &TrailerInputs,
+    h: f64,
+) -> Result<(TrailerState, TrailerOutputs), NonFinite> {
+    check_step(h)?;
+    check_inputs(u)?;
+    let k = Held::new(p, u);
+    let next = advance_held(p, x, &k, h)?;
+    Ok((next, outputs_held(p, &next, &k)))
+}
+
+fn check_inputs(u: &TrailerInputs) -> Result<(), NonFinite> {
     check_finite(
         &[
             "tau_wheel",
@@ -323,8 +344,16 @@ pub fn step(
             u.delta_t,
             u.f_brake_cmd,
         ],
-    )?;
-    let k = Held::new(p, u);
+    )
+}
+
+#[inline(always)]
+fn advance_held(
+    p: &TrailerParams,
+    x: &TrailerState,
+    k: &Held,
+    h: f64,
+) -> Result<TrailerState, NonFinite> {
     advance(
         x,
         h,
@@ -333,7 +362,7 @@ pub fn step(
         |s, (), hs| {
             let sub = SubStep {
                 p,
-                k: &k,
+                k,
                 fr: k.frame(s[2]),
             };
             (rk4_step(s, hs, &sub), ())
@@ -356,8 +385,12 @@ pub fn derivative(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Tra
 /// Direct feed-through: `omega_wheel` on `delta_t`; `F_drive`, `W_front` on `tau_wheel`;
 /// `ax` on `tau_wheel`, `F_hitch_*`, `delta_t`; the rest is a function of state.
 pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> TrailerOutputs {
-    let k = Held::new(p, u);
-    let e = rhs(p, &k, &k.frame(x.psi), &x.to_vector());
+    outputs_held(p, x, &Held::new(p, u))
+}
+
+#[inline(always)]
+fn outputs_held(p: &TrailerParams, x: &TrailerState, k: &Held) -> TrailerOutputs {
+    let e = rhs(p, k, &k.frame(x.psi), &x.to_vector());
     let tongue = axis_point((x.x, x.y), (e.ds[0], e.ds[1]), x.psi, x.r, p.a + p.f);
     planar_outputs!(TrailerOutputs from x {
         tongue_x: tongue.x,
@@ -367,7 +400,7 @@ pub fn outputs(p: &TrailerParams, x: &TrailerState, u: &TrailerInputs) -> Traile
         omega_wheel: (x.u * k.cd + (x.v + p.a * x.r) * k.sd) / p.r_w,
         f_drive: e.f_d,
         w_front: e.w_f,
-        f_drive_max: drive_max(p, &k, e.f_rr),
+        f_drive_max: drive_max(p, k, e.f_rr),
         ax: e.ds[3],
         f_brake: e.f_b,
     })

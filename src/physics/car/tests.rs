@@ -540,3 +540,30 @@ fn anti_windup_unwinds_at_once_on_overshoot_while_power_limited() {
     assert_eq!(step(&pb, &s, &at_v_ref(9.0), 0.01).unwrap().int_err, 0.0);
     assert!(step(&pb, &s, &at_v_ref(10.1), 0.01).unwrap().int_err > 0.0);
 }
+
+#[test]
+fn step_outputs_is_step_then_outputs_to_the_bit() {
+    // The driver accelerates, saturates, brakes and holds; the communication step of 2.5 ms
+    // takes three sub-steps.
+    let p = at_speed(8.0);
+    for h in [1e-3, 2.5e-3] {
+        testing::assert_fused_step_is_step_then_outputs(
+            &p,
+            CarState::initial(&p),
+            2000,
+            h,
+            |k| {
+                let t = k as f64 * h;
+                CarInputs {
+                    delta: 0.05 * (0.9 * t).sin(),
+                    v_ref: if t < 2.0 { 30.0 } else if t < 3.5 { 0.0 } else { 5.0 },
+                    f_hitch_x: -400.0 * (2.1 * t).cos(),
+                    f_hitch_y: 150.0 * (1.7 * t).sin(),
+                }
+            },
+            step,
+            outputs,
+            step_outputs,
+        );
+    }
+}

@@ -437,3 +437,31 @@ fn service_brake_opposes_motion_and_holds_at_rest() {
         moving.u
     );
 }
+
+#[test]
+fn step_outputs_is_step_then_outputs_to_the_bit() {
+    // Drive and regeneration through the traction limit, then the brake; 2.5 ms takes three
+    // sub-steps.
+    let p = at_speed(15.0);
+    for h in [1e-3, 2.5e-3] {
+        testing::assert_fused_step_is_step_then_outputs(
+            &p,
+            TrailerState::initial(&p),
+            2000,
+            h,
+            |k| {
+                let t = k as f64 * h;
+                TrailerInputs {
+                    tau_wheel: 2500.0 * (1.3 * t).sin(),
+                    f_hitch_x: 300.0 * (2.1 * t).cos(),
+                    f_hitch_y: -120.0 * (1.7 * t).sin(),
+                    delta_t: 0.04 * (0.8 * t).sin(),
+                    f_brake_cmd: if t > 3.0 { 4000.0 } else { 0.0 },
+                }
+            },
+            step,
+            outputs,
+            step_outputs,
+        );
+    }
+}

@@ -65,18 +65,18 @@ fn fresh_model<M: Model>(inputs: &[Held]) -> M {
             Value::Real(v) => table
                 .real_column()
                 .get(vr)
-                .and_then(|r| r.set)
-                .map(|set| set(&mut m, v)),
+                .filter(|r| r.settable())
+                .map(|r| r.set(&mut m, v)),
             Value::Integer(v) => table
                 .integer_column()
                 .get(vr)
-                .and_then(|r| r.set)
-                .map(|set| set(&mut m, v)),
+                .filter(|r| r.settable())
+                .map(|r| r.set(&mut m, v)),
             Value::Boolean(v) => table
                 .boolean_column()
                 .get(vr)
-                .and_then(|r| r.set)
-                .map(|set| set(&mut m, v)),
+                .filter(|r| r.settable())
+                .map(|r| r.set(&mut m, v)),
         };
         assert!(
             set_ok.is_some(),

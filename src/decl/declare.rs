@@ -133,11 +133,11 @@ macro_rules! declare {
 
         impl<H: 'static + $crate::decl::Parts<Params = $P, Inputs = $U, Outputs = $Y>> $crate::decl::Declared<H> for $P {
             const REALS: &'static [$crate::decl::Var<H, f64>] =
-                &[$($crate::__decl_var!(H $rv $($rrow)*),)*];
+                &[$($crate::__decl_var!(H $P $U $Y $rv $($rrow)*),)*];
             const INTEGERS: &'static [$crate::decl::Var<H, i32>] =
-                &[$($crate::__decl_var!(H $iv $($irow)*),)*];
+                &[$($crate::__decl_var!(H $P $U $Y $iv $($irow)*),)*];
             const BOOLEANS: &'static [$crate::decl::Var<H, bool>] =
-                &[$($crate::__decl_var!(H $bv $($brow)*),)*];
+                &[$($crate::__decl_var!(H $P $U $Y $bv $($brow)*),)*];
         }
     };
 }
@@ -221,33 +221,34 @@ macro_rules! __decl_opt {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __decl_var {
-    // One row of the table: its kind, the part of the instance holding the field (through
-    // `decl::Parts`) and the setter (parameters and inputs only).
-    (@var $H:ident $vr:tt $kind:ident $part:ident $f:ident $n:literal $u:literal $d:literal
-     {$($o:tt)*} $set:expr) => {
-        $crate::decl::Var::new(
-            $vr,
-            $n,
-            $crate::decl::Kind::$kind,
-            $u,
-            $d,
-            $crate::__decl_opts!($($o)*),
-            |h: &$H| $crate::decl::Parts::$part(h).$f,
-            $set,
-        )
+    // One row of the table: its kind and where its field is (the part of the instance
+    // holding it, `decl::Parts`, and the field's offset in that part's struct).
+    (@var $H:ident $vr:tt $kind:ident $part:ident $S:ident $f:ident $n:literal $u:literal $d:literal
+     {$($o:tt)*}) => {
+        // SAFETY: the offset of field `$f` of `$S` in the part `$S` of `$H`, and the row's
+        // type is the field's (both from this one row).
+        unsafe {
+            $crate::decl::Var::new(
+                $vr,
+                $n,
+                $crate::decl::Kind::$kind,
+                $u,
+                $d,
+                $crate::__decl_opts!($($o)*),
+                <$H as $crate::decl::Parts>::$part + ::core::mem::offset_of!($S, $f),
+            )
+        }
     };
-    ($H:ident $vr:tt param $f:ident $($row:tt)*) => {
-        $crate::__decl_var!(@var $H $vr Parameter params $f $($row)*
-            Some(|h: &mut $H, v| $crate::decl::Parts::params_mut(h).$f = v))
+    ($H:ident $P:ident $U:ident $Y:ident $vr:tt param $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Parameter PARAMS_AT $P $f $($row)*)
     };
-    ($H:ident $vr:tt input $f:ident $($row:tt)*) => {
-        $crate::__decl_var!(@var $H $vr Input inputs $f $($row)*
-            Some(|h: &mut $H, v| $crate::decl::Parts::inputs_mut(h).$f = v))
+    ($H:ident $P:ident $U:ident $Y:ident $vr:tt input $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Input INPUTS_AT $U $f $($row)*)
     };
-    ($H:ident $vr:tt output $f:ident $($row:tt)*) => {
-        $crate::__decl_var!(@var $H $vr Output outputs $f $($row)* None)
+    ($H:ident $P:ident $U:ident $Y:ident $vr:tt output $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr Output OUTPUTS_AT $Y $f $($row)*)
     };
-    ($H:ident $vr:tt discrete_output $f:ident $($row:tt)*) => {
-        $crate::__decl_var!(@var $H $vr DiscreteOutput outputs $f $($row)* None)
+    ($H:ident $P:ident $U:ident $Y:ident $vr:tt discrete_output $f:ident $($row:tt)*) => {
+        $crate::__decl_var!(@var $H $vr DiscreteOutput OUTPUTS_AT $Y $f $($row)*)
     };
 }

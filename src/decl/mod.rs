@@ -18,6 +18,7 @@
 //! [`declare!`]: crate::declare
 
 use std::fmt;
+use std::marker::PhantomData;
 
 mod declare;
 
@@ -106,23 +107,28 @@ pub struct Var<H, T> {
     /// value, two comparisons that NaN and ±∞ fail too.
     pub range: (T, T),
     pub plausible: Option<(T, T)>,
-    pub get: fn(&H) -> T,
-    /// `None` for outputs.
-    pub set: Option<fn(&mut H, T)>,
+    /// The byte offset of the variable's field in `H`. Read and written through it instead of
+    /// through accessor functions: a plain load or store in fmi2Get/Set instead of an indirect
+    /// call (7577 → 7131 instructions per system step, 6 %, bench_native.py section 3).
+    at: usize,
+    holder: PhantomData<fn(&H) -> T>,
 }
 
 impl<H, T: Value> Var<H, T> {
     /// A row of [`declare!`](crate::declare).
+    ///
+    /// # Safety
+    /// `at` is the byte offset in `H` of a field of type `T` (declare! takes both from the
+    /// same row: `Parts`' offset of the part plus `offset_of!` of the field in it).
     #[allow(clippy::too_many_arguments)]
-    pub const fn new(
+    pub const unsafe fn new(
         vr: u32,
         name: &'static str,
         kind: Kind,
         unit: &'static str,
         description: &'static str,
         o: Opts<T>,
-        get: fn(&H) -> T,
-        set: Option<fn(&mut H, T)>,
+        at: usize,
     ) -> Self {
         Var {
             meta: Meta {
@@ -148,23 +154,48 @@ impl<H, T: Value> Var<H, T> {
                 },
             ),
             plausible: o.plausible,
-            get,
-            set,
+            at,
+            holder: PhantomData,
         }
     }
 }
 
+impl<H, T: Copy> Var<H, T> {
+    /// The variable's value in `h`.
+    #[inline(always)]
+    pub fn get(&self, h: &H) -> T {
+        // SAFETY: `at` is the offset of a `T` field inside `H` (`Var::new`).
+        unsafe { (h as *const H).cast::<u8>().add(self.at).cast::<T>().read() }
+    }
+
+    /// Whether the variable has a value to set: parameters and inputs, not outputs.
+    pub fn settable(&self) -> bool {
+        self.meta.kind.has_start()
+    }
+
+    /// Sets the variable in `h` (a parameter or an input: outputs are computed, and the FMI
+    /// layer never sets them).
+    #[inline(always)]
+    pub fn set(&self, h: &mut H, v: T) {
+        debug_assert!(self.settable(), "{} is an output", self.meta.name);
+        // SAFETY: as in `get`; `h` is borrowed mutably.
+        unsafe { (h as *mut H).cast::<u8>().add(self.at).cast::<T>().write(v) }
+    }
+}
+
 /// Whatever holds a model's parameters, inputs and outputs (the FMU instance does); the
-/// declared rows read and write through it.
-pub trait Parts {
+/// declared rows read and write their fields at these offsets.
+///
+/// # Safety
+/// `PARAMS_AT`, `INPUTS_AT` and `OUTPUTS_AT` are the byte offsets (`offset_of!`) in `Self`
+/// of a field of type `Params`, `Inputs` and `Outputs`.
+pub unsafe trait Parts {
     type Params;
     type Inputs;
     type Outputs;
-    fn params(&self) -> &Self::Params;
-    fn params_mut(&mut self) -> &mut Self::Params;
-    fn inputs(&self) -> &Self::Inputs;
-    fn inputs_mut(&mut self) -> &mut Self::Inputs;
-    fn outputs(&self) -> &Self::Outputs;
+    const PARAMS_AT: usize;
+    const INPUTS_AT: usize;
+    const OUTPUTS_AT: usize;
 }
 
 /// The declared variables of a model, by type, in declaration order; implemented by

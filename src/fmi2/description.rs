@@ -1,6 +1,6 @@
 //! `modelDescription.xml` from a model's [`ModelInfo`] and [`Table`], through our own serde
 //! structs and quick-xml. The start values are read from `M::new()` through the table's
-//! getters, so the physics defaults are the only place a default is written down.
+//! rows, so the physics defaults are the only place a default is written down.
 
 use serde::Serialize;
 
@@ -330,7 +330,7 @@ fn build<M: Model>(guid: String) -> Fmi2ModelDescription {
                 display_unit: v.display_unit,
                 min: v.min,
                 max: v.max,
-                start: start(v.meta.kind).then(|| (v.get)(&defaults)),
+                start: start(v.meta.kind).then(|| v.get(&defaults)),
             },
         ));
     }
@@ -342,7 +342,7 @@ fn build<M: Model>(guid: String) -> Fmi2ModelDescription {
             TypeElement::Integer {
                 min: v.min,
                 max: v.max,
-                start: start(v.meta.kind).then(|| (v.get)(&defaults)),
+                start: start(v.meta.kind).then(|| v.get(&defaults)),
             },
         ));
     }
@@ -352,7 +352,7 @@ fn build<M: Model>(guid: String) -> Fmi2ModelDescription {
             false,
             v.meta.description.to_string(),
             TypeElement::Boolean {
-                start: start(v.meta.kind).then(|| (v.get)(&defaults)),
+                start: start(v.meta.kind).then(|| v.get(&defaults)),
             },
         ));
     }

@@ -118,7 +118,7 @@ pub fn index_html<M: Model>() -> String {
     let mut rows = String::new();
     for v in table.reals {
         let start = if v.meta.kind.has_start() {
-            (v.get)(&defaults).to_string()
+            v.get(&defaults).to_string()
         } else {
             String::new()
         };
@@ -127,7 +127,7 @@ pub fn index_html<M: Model>() -> String {
     }
     for v in table.integers {
         let start = if v.meta.kind.has_start() {
-            (v.get)(&defaults).to_string()
+            v.get(&defaults).to_string()
         } else {
             String::new()
         };
@@ -142,7 +142,7 @@ pub fn index_html<M: Model>() -> String {
     }
     for v in table.booleans {
         let start = if v.meta.kind.has_start() {
-            (v.get)(&defaults).to_string()
+            v.get(&defaults).to_string()
         } else {
             String::new()
         };

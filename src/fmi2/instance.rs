@@ -94,7 +94,7 @@ impl<M: Model> Core<M> {
         }
         let table = M::table();
         fn settable<M, T: Copy, V: Access<M, T>>(vars: &[V], m: &M) -> Result<(), String> {
-            for v in vars.iter().filter(|v| v.setter().is_some()) {
+            for v in vars.iter().filter(|v| v.settable()) {
                 let value = v.get(m);
                 if let Some(why) = v.reject(value) {
                     return Err(format!("{} refused: {why}", v.meta().name));
@@ -301,7 +301,9 @@ pub trait Access<M, T: Copy> {
     const TYPE_NAME: &'static str;
     fn meta(&self) -> &Meta;
     fn get(&self, m: &M) -> T;
-    fn setter(&self) -> Option<fn(&mut M, T)>;
+    /// Parameters and inputs; [`Access::set`] is for these only.
+    fn settable(&self) -> bool;
+    fn set(&self, m: &mut M, v: T);
     /// Whether `value` is acceptable for this variable: the fast path of fmi2Set*, a few
     /// comparisons; [`Access::reject`] says why not.
     fn admits(&self, value: T) -> bool;
@@ -375,9 +377,8 @@ impl<M: Model> Instance<M> {
     }
 }
 
-/// The second pass of fmi2Set*: every value checked, write them. Its own function so that
-/// its loop keeps its registers across the setter calls.
-#[inline(never)]
+/// The second pass of fmi2Set*: every value checked, write them.
+#[inline(always)]
 fn write<M, T: Copy, C: Copy, V: Access<M, T>>(
     model: &mut M,
     col: Column<'_, V>,
@@ -387,9 +388,7 @@ fn write<M, T: Copy, C: Copy, V: Access<M, T>>(
 ) {
     for (&vr, &value) in vrs.iter().zip(values) {
         if let (Some(var), Ok(value)) = (col.get(vr), from_c(value)) {
-            if let Some(set) = var.setter() {
-                set(model, value);
-            }
+            var.set(model, value);
         }
     }
 }
@@ -474,11 +473,16 @@ impl<M, T: FmiValue> Access<M, T> for Var<M, T> {
     fn meta(&self) -> &Meta {
         &self.meta
     }
+    #[inline(always)]
     fn get(&self, m: &M) -> T {
-        (self.get)(m)
+        Var::get(self, m)
     }
-    fn setter(&self) -> Option<fn(&mut M, T)> {
-        self.set
+    fn settable(&self) -> bool {
+        Var::settable(self)
+    }
+    #[inline(always)]
+    fn set(&self, m: &mut M, v: T) {
+        Var::set(self, m, v)
     }
     #[inline(always)]
     fn admits(&self, v: T) -> bool {

@@ -46,7 +46,7 @@ fn row<M, T: Copy + ToString>(v: &Var<M, T>, ty: &'static str, defaults: &M) -> 
         unit: v.unit.to_string(),
         shown,
         start: if v.meta.kind.has_start() {
-            (v.get)(defaults).to_string()
+            v.get(defaults).to_string()
         } else {
             String::new()
         },

@@ -104,21 +104,23 @@ mod tests {
     use super::*;
     use crate::decl::{Kind, Opts, Var};
 
-    const fn var(vr: u32, name: &'static str) -> Var<(), f64> {
-        Var::new(vr, name, Kind::Input, "1", "x", Opts::NONE, |_| 0.0, None)
+    /// A row of a table whose holder is one f64 (the row's field, at offset 0).
+    const fn var(vr: u32, name: &'static str) -> Var<f64, f64> {
+        // SAFETY: an f64 holder is its own f64 field at offset 0.
+        unsafe { Var::new(vr, name, Kind::Input, "1", "x", Opts::NONE, 0) }
     }
 
-    fn table(vars: &'static [Var<(), f64>]) -> Table<()> {
+    fn table(vars: &'static [Var<f64, f64>]) -> Table<f64> {
         Table::new(vars, &[], &[])
     }
 
     #[test]
     fn appends_and_retires() {
-        static V1: [Var<(), f64>; 2] = [var(0, "a"), var(1, "b")];
+        static V1: [Var<f64, f64>; 2] = [var(0, "a"), var(1, "b")];
         let first = update("", &table(&V1)).unwrap();
         assert!(first.ends_with("Real 0 a\nReal 1 b\n"), "{first}");
         // b removed, its slot kept; c appended.
-        static V2: [Var<(), f64>; 2] = [var(0, "a"), var(2, "c")];
+        static V2: [Var<f64, f64>; 2] = [var(0, "a"), var(2, "c")];
         let second = update(&first, &table(&V2)).unwrap();
         assert!(
             second.ends_with("Real 0 a\nReal 1 b retired\nReal 2 c\n"),
@@ -129,12 +131,12 @@ mod tests {
 
     #[test]
     fn refuses_a_renumbering_and_a_reused_slot() {
-        static V1: [Var<(), f64>; 2] = [var(0, "a"), var(1, "b")];
+        static V1: [Var<f64, f64>; 2] = [var(0, "a"), var(1, "b")];
         let first = update("", &table(&V1)).unwrap();
-        static MOVED: [Var<(), f64>; 2] = [var(0, "b"), var(1, "a")];
+        static MOVED: [Var<f64, f64>; 2] = [var(0, "b"), var(1, "a")];
         let e = update(&first, &table(&MOVED)).unwrap_err();
         assert!(e.contains("Real a has value reference 1 but had 0"), "{e}");
-        static REUSED: [Var<(), f64>; 2] = [var(0, "a"), var(1, "c")];
+        static REUSED: [Var<f64, f64>; 2] = [var(0, "a"), var(1, "c")];
         let e = update(&first, &table(&REUSED)).unwrap_err();
         assert!(
             e.contains("Real c takes value reference 1, which belongs to Real b"),

@@ -1,5 +1,5 @@
 //! The variable table: one per FMU, the single source of its interface. It drives the
-//! getters and setters of the export layer, `modelDescription.xml` and the FMU's
+//! get and set of the export layer, `modelDescription.xml` and the FMU's
 //! documentation, so the three cannot drift apart.
 //!
 //! A model's rows come from its declaration ([`crate::decl`]): value references are the
@@ -74,7 +74,7 @@ impl<M> Table<M> {
     /// range: a default the FMU would refuse, or warn about, is a mistake of the declaration.
     pub fn check_defaults(&self, defaults: &M) -> Result<(), String> {
         for v in self.reals.iter().filter(|v| v.meta.kind.has_start()) {
-            let x = (v.get)(defaults);
+            let x = v.get(defaults);
             let lo = v.plausible.map_or(v.min, |p| Some(p.0));
             let hi = v.plausible.map_or(v.max, |p| Some(p.1));
             if lo.is_some_and(|lo| x < lo) || hi.is_some_and(|hi| x > hi) {
@@ -218,7 +218,7 @@ impl<M> Table<M> {
         self.reals
             .iter()
             .filter(|v| v.meta.kind.is_output())
-            .map(|v| (v.meta.name, (v.get)(m)))
+            .map(|v| (v.meta.name, v.get(m)))
             .find(|(_, value)| !value.is_finite())
     }
 
@@ -310,17 +310,6 @@ impl<M> Table<M> {
                 return Err(format!(
                     "{} has unit {:?}, which units::UNITS does not define",
                     v.meta.name, v.unit
-                ));
-            }
-        }
-        let setters = (self.reals.iter().map(|v| (&v.meta, v.set.is_some())))
-            .chain(self.integers.iter().map(|v| (&v.meta, v.set.is_some())))
-            .chain(self.booleans.iter().map(|v| (&v.meta, v.set.is_some())));
-        for (meta, has_setter) in setters {
-            if meta.kind.is_output() == has_setter {
-                return Err(format!(
-                    "{}: outputs have no setter, everything else has one",
-                    meta.name
                 ));
             }
         }

@@ -29,19 +29,29 @@ static INFO: ModelInfo = ModelInfo {
     spec_sections: &[],
 };
 
-static REALS: &[RealVar<Growth>] = &[
-    RealVar::new(
-        0,
-        "a",
-        Kind::Input,
-        "1/s",
-        "growth rate",
-        Opts::NONE,
-        |m| m.a,
-        Some(|m: &mut Growth, v| m.a = v),
-    ),
-    RealVar::new(1, "y", Kind::Output, "1", "x", Opts::NONE, |m| m.y, None),
-];
+// SAFETY: the offsets of Growth's f64 fields a and y.
+static REALS: &[RealVar<Growth>] = unsafe {
+    &[
+        RealVar::new(
+            0,
+            "a",
+            Kind::Input,
+            "1/s",
+            "growth rate",
+            Opts::NONE,
+            std::mem::offset_of!(Growth, a),
+        ),
+        RealVar::new(
+            1,
+            "y",
+            Kind::Output,
+            "1",
+            "x",
+            Opts::NONE,
+            std::mem::offset_of!(Growth, y),
+        ),
+    ]
+};
 static TABLE: Table<Growth> = Table::new(REALS, &[], &[]);
 
 impl Model for Growth {
@@ -189,23 +199,33 @@ fn serialised_states_of_another_model_are_refused() {
 }
 
 /// The rows of `TABLE` with a retired variable's hole at value reference 1.
-static HOLED_REALS: &[RealVar<Growth>] = &[
-    RealVar::new(
-        0,
-        "a",
-        Kind::Input,
-        "1/s",
-        "growth rate",
-        Opts {
-            min: Some(-10.0),
-            max: Some(10.0),
-            ..Opts::NONE
-        },
-        |m| m.a,
-        Some(|m: &mut Growth, v| m.a = v),
-    ),
-    RealVar::new(2, "y", Kind::Output, "1", "x", Opts::NONE, |m| m.y, None),
-];
+// SAFETY: as REALS.
+static HOLED_REALS: &[RealVar<Growth>] = unsafe {
+    &[
+        RealVar::new(
+            0,
+            "a",
+            Kind::Input,
+            "1/s",
+            "growth rate",
+            Opts {
+                min: Some(-10.0),
+                max: Some(10.0),
+                ..Opts::NONE
+            },
+            std::mem::offset_of!(Growth, a),
+        ),
+        RealVar::new(
+            2,
+            "y",
+            Kind::Output,
+            "1",
+            "x",
+            Opts::NONE,
+            std::mem::offset_of!(Growth, y),
+        ),
+    ]
+};
 static HOLED: Table<Growth> = Table::new(HOLED_REALS, &[], &[]);
 
 #[test]

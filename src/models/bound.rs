@@ -182,25 +182,14 @@ pub struct Bound<P: Physics> {
     pub y: P::Outputs,
 }
 
-impl<P: Physics> crate::decl::Parts for Bound<P> {
+// SAFETY: the offsets are those of the fields `p`, `u`, `y`, of the three types.
+unsafe impl<P: Physics> crate::decl::Parts for Bound<P> {
     type Params = P::Params;
     type Inputs = P::Inputs;
     type Outputs = P::Outputs;
-    fn params(&self) -> &P::Params {
-        &self.p
-    }
-    fn params_mut(&mut self) -> &mut P::Params {
-        &mut self.p
-    }
-    fn inputs(&self) -> &P::Inputs {
-        &self.u
-    }
-    fn inputs_mut(&mut self) -> &mut P::Inputs {
-        &mut self.u
-    }
-    fn outputs(&self) -> &P::Outputs {
-        &self.y
-    }
+    const PARAMS_AT: usize = std::mem::offset_of!(Bound<P>, p);
+    const INPUTS_AT: usize = std::mem::offset_of!(Bound<P>, u);
+    const OUTPUTS_AT: usize = std::mem::offset_of!(Bound<P>, y);
 }
 
 impl<P: Physics> Bound<P> {
@@ -279,7 +268,10 @@ impl<P: Physics> Model for Bound<P> {
                 self.y = y;
                 Ok(())
             }
-            Ok((x, y)) => Err(format!("the step would make {}", self.non_finite_output(&x, &y))),
+            Ok((x, y)) => Err(format!(
+                "the step would make {}",
+                self.non_finite_output(&x, &y)
+            )),
             Err(e) => Err(e.to_string()),
         }
     }

@@ -392,18 +392,20 @@ pub(super) mod testing {
         worst
     }
 
+    /// A model's `step_outputs`.
+    pub type Fused<P, I, S, Y> = fn(&P, &S, &I, f64) -> Result<(S, Y), NonFinite>;
+
     /// A model's fused `step_outputs` along `n` steps of `h` with the inputs `inputs(k)` is
     /// its `step` then `outputs` to the bit (the Debug forms of f64 differ for different
     /// bits, -0.0 included).
     pub fn assert_fused_step_is_step_then_outputs<P, I, S: std::fmt::Debug, Y: std::fmt::Debug>(
         p: &P,
         mut x: S,
-        n: usize,
-        h: f64,
+        (n, h): (usize, f64),
         inputs: impl Fn(usize) -> I,
         step: fn(&P, &S, &I, f64) -> Result<S, NonFinite>,
         outputs: fn(&P, &S, &I) -> Y,
-        fused: fn(&P, &S, &I, f64) -> Result<(S, Y), NonFinite>,
+        fused: Fused<P, I, S, Y>,
     ) {
         for k in 0..n {
             let u = inputs(k);

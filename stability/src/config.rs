@@ -121,15 +121,15 @@ fn get_in_table<P: Physics>(p: &P::Params, name: &str) -> Option<f64> {
     };
     let t = P::table();
     if let Some(v) = t.reals.iter().find(|v| v.meta.name == name) {
-        return Some((v.get)(&m));
+        return Some(v.get(&m));
     }
     if let Some(v) = t.integers.iter().find(|v| v.meta.name == name) {
-        return Some((v.get)(&m) as f64);
+        return Some(v.get(&m) as f64);
     }
     t.booleans
         .iter()
         .find(|v| v.meta.name == name)
-        .map(|v| if (v.get)(&m) { 1.0 } else { 0.0 })
+        .map(|v| if v.get(&m) { 1.0 } else { 0.0 })
 }
 
 impl Config {

@@ -550,13 +550,18 @@ fn step_outputs_is_step_then_outputs_to_the_bit() {
         testing::assert_fused_step_is_step_then_outputs(
             &p,
             CarState::initial(&p),
-            2000,
-            h,
+            (2000, h),
             |k| {
                 let t = k as f64 * h;
                 CarInputs {
                     delta: 0.05 * (0.9 * t).sin(),
-                    v_ref: if t < 2.0 { 30.0 } else if t < 3.5 { 0.0 } else { 5.0 },
+                    v_ref: if t < 2.0 {
+                        30.0
+                    } else if t < 3.5 {
+                        0.0
+                    } else {
+                        5.0
+                    },
                     f_hitch_x: -400.0 * (2.1 * t).cos(),
                     f_hitch_y: 150.0 * (1.7 * t).sin(),
                 }

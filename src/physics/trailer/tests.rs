@@ -447,8 +447,7 @@ fn step_outputs_is_step_then_outputs_to_the_bit() {
         testing::assert_fused_step_is_step_then_outputs(
             &p,
             TrailerState::initial(&p),
-            2000,
-            h,
+            (2000, h),
             |k| {
                 let t = k as f64 * h;
                 TrailerInputs {

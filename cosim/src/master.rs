@@ -149,7 +149,7 @@ impl Buffers {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn set_inputs(
     cx: &Ctx,
     inst: &mut InstanceCS,
@@ -179,7 +179,7 @@ fn set_inputs(
     Ok(())
 }
 
-#[inline]
+#[inline(always)]
 fn get_outputs(cx: &Ctx, inst: &mut InstanceCS, b: &mut Buffers, k: usize, t: f64) -> Result<()> {
     let c = &cx.plan.comps[k];
     if !c.out_vr.is_empty() {

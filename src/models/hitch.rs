@@ -19,6 +19,9 @@ bind! {
     fn step(p, x, u, t, h) {
         hitch::step(p, x, u, t, h)
     }
+    fn step_outputs(p, x, u, t, h) {
+        hitch::step_outputs(p, x, u, t, h)
+    }
     /// One controller sample every T_s from the next due one (`t_start + samples·T_s`, or
     /// `t` before the first sample) to `t + h`.
     fn work(p, x, t, h) {

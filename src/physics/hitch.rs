@@ -239,17 +239,26 @@ fn sin_cos_cached(cache: &mut [f64; 3], psi: f64) -> (f64, f64) {
 /// mode), spec §4–§5, §8.3.
 pub fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs {
     let (fx, fy) = force_on_trailer(p, u);
+    let sc = sin_cos_near(&x.trig_cache, u.psi_trailer).unwrap_or_else(|| u.psi_trailer.sin_cos());
+    outputs_at(p, x, u, (fx, fy), axial(fx, fy, sc))
+}
+
+/// The outputs with the hitch force on the trailer `(fx, fy)` and its axial part `f_ax`.
+#[inline(always)]
+fn outputs_at(
+    p: &HitchParams,
+    x: &HitchState,
+    u: &HitchInputs,
+    (fx, fy): (f64, f64),
+    f_ax: f64,
+) -> HitchOutputs {
     let phi = wrap_angle(u.psi_car - u.psi_trailer);
     HitchOutputs {
         f_car_x: -fx,
         f_car_y: -fy,
         f_trailer_x: fx,
         f_trailer_y: fy,
-        f_axial: axial(
-            fx,
-            fy,
-            sin_cos_near(&x.trig_cache, u.psi_trailer).unwrap_or_else(|| u.psi_trailer.sin_cos()),
-        ),
+        f_axial: f_ax,
         f_load_cell: x.f_lc + p.bias + x.noise,
         phi,
         delta_t: phi,
@@ -258,6 +267,20 @@ pub fn outputs(p: &HitchParams, x: &HitchState, u: &HitchInputs) -> HitchOutputs
         enable: p.mode != 0,
         f_brake_cmd: x.f_brake_cmd,
     }
+}
+
+/// [`step`] and the [`outputs`] at its end, the same numbers as calling both: the step's
+/// hitch force and axial force are the outputs' (the step leaves the heading's sin/cos in
+/// the new state's cache, which the outputs would read back). The FMU's fmi2DoStep calls this.
+pub fn step_outputs(
+    p: &HitchParams,
+    x: &HitchState,
+    u: &HitchInputs,
+    t: f64,
+    h: f64,
+) -> Result<(HitchState, HitchOutputs), NonFinite> {
+    let (s, f, f_ax) = step_forces(p, x, u, t, h)?;
+    Ok((s, outputs_at(p, &s, u, f, f_ax)))
 }
 
 /// Advances the load cell and the controller over `[t, t + h]` with the inputs held
@@ -273,6 +296,18 @@ pub fn step(
     t: f64,
     h: f64,
 ) -> Result<HitchState, NonFinite> {
+    step_forces(p, x, u, t, h).map(|(s, _, _)| s)
+}
+
+/// [`step`], with the hitch force on the trailer and its axial part it was taken at.
+#[inline(always)]
+fn step_forces(
+    p: &HitchParams,
+    x: &HitchState,
+    u: &HitchInputs,
+    t: f64,
+    h: f64,
+) -> Result<(HitchState, (f64, f64), f64), NonFinite> {
     if !h.is_finite() || h < 0.0 {
         return Err(NonFinite { what: "h" });
     }
@@ -308,7 +343,7 @@ pub fn step(
         s.f_lc = f_ax + (s.f_lc - f_ax) * a;
     }
     if (s.f_lc + s.int_e + s.e_f + s.tau_cmd + s.noise).is_finite() {
-        return Ok(s);
+        return Ok((s, (fx, fy), f_ax));
     }
     finite(&[
         ("F_load_cell", s.f_lc),

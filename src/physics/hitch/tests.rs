@@ -1203,3 +1203,37 @@ fn bench_step() {
         );
     }
 }
+
+#[test]
+fn step_outputs_is_step_then_outputs_to_the_bit() {
+    // Every mode, with noise; headings turning fast enough to re-anchor the sin/cos cache
+    // and to wrap φ; h = 2.5 ms takes some steps with a sample and some without.
+    for mode in 0..=4 {
+        let p = HitchParams {
+            sigma_lc: 5.0,
+            ..in_mode(mode)
+        };
+        for h in [1e-3, 2.5e-3] {
+            let mut x = HitchState::initial(&p);
+            for k in 0..2000 {
+                let t = k as f64 * h;
+                let u = HitchInputs {
+                    psi_car: 0.3 * (t).sin() + 2.0 * t,
+                    psi_trailer: 0.3 * (t - 0.1).sin() + 2.0 * t - 0.05,
+                    car_hitch_y: 1e-3 * (3.0 * t).cos(),
+                    car_hitch_vx: 1e-3 * (5.0 * t).sin(),
+                    ..schedule(t)
+                };
+                let (a, ya) = step_outputs(&p, &x, &u, t, h).unwrap();
+                let b = step(&p, &x, &u, t, h).unwrap();
+                let yb = outputs(&p, &b, &u);
+                assert_eq!(
+                    format!("{a:?} {ya:?}"),
+                    format!("{b:?} {yb:?}"),
+                    "mode {mode}, h {h}, step {k}"
+                );
+                x = a;
+            }
+        }
+    }
+}

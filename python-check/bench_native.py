@@ -23,7 +23,7 @@ reported.
 3. Instructions per system step (callgrind, independent of the load): ``cosim run`` of the
    archive for T and 2T, the difference over the extra steps; the part inside the four FMU
    libraries, beside the sum of the four FMUs' set + doStep + get cycles of
-   docs/performance.md, "Fewer instructions in the step" (1293 + 1729 + 2201 + 2869 = 8091).
+   docs/performance.md, "Fewer instructions in the step" (1131 + 1360 + 2009 + 2587 = 7087).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from trailersim.ssp import engines  # noqa: E402
 from trailersim.ssp.export import export  # noqa: E402
 
 # set + doStep + get per FMU, the `ir ... cycle` route of docs/performance.md
-CYCLES = {"motor": 1293, "hitch": 1729, "car": 2201, "trailer": 2869}
+CYCLES = {"motor": 1131, "hitch": 1360, "car": 2009, "trailer": 2587}
 RECORD10 = ["car.x", "car.y", "car.psi", "car.vx", "trailer.psi", "trailer.vx",
             "hitch.F_axial", "hitch.phi", "motor.tau_wheel", "hitch.tau_cmd"]
 

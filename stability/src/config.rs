@@ -92,19 +92,25 @@ fn set_in_table<P: Physics>(p: &mut P::Params, name: &str, value: f64) -> bool {
         .iter()
         .find(|v| v.meta.name == name && v.meta.kind == Kind::Parameter)
     {
-        v.set.map(|s| s(&mut m, value)).is_some()
+        v.set(&mut m, value);
+        true
     } else if let Some(v) = table
         .integers
         .iter()
         .find(|v| v.meta.name == name && v.meta.kind == Kind::Parameter)
     {
-        value.fract() == 0.0 && v.set.map(|s| s(&mut m, value as i32)).is_some()
+        let whole = value.fract() == 0.0;
+        if whole {
+            v.set(&mut m, value as i32);
+        }
+        whole
     } else if let Some(v) = table
         .booleans
         .iter()
         .find(|v| v.meta.name == name && v.meta.kind == Kind::Parameter)
     {
-        v.set.map(|s| s(&mut m, value != 0.0)).is_some()
+        v.set(&mut m, value != 0.0);
+        true
     } else {
         false
     };

@@ -125,7 +125,9 @@ pub struct Instance<M: Model> {
 const TIME_TOLERANCE: f64 = 1e-9;
 
 fn same_time(a: f64, b: f64) -> bool {
-    (a - b).abs() <= TIME_TOLERANCE * a.abs().max(b.abs()).max(1.0)
+    // equal first: a master's t0 + n·h mostly is the FMU's t + h (62 of 6748 instructions
+    // per system step spared, bench_native.py section 3)
+    a == b || (a - b).abs() <= TIME_TOLERANCE * a.abs().max(b.abs()).max(1.0)
 }
 
 impl<M: Model> Instance<M> {

@@ -23,7 +23,7 @@ reported.
 3. Instructions per system step (callgrind, independent of the load): ``cosim run`` of the
    archive for T and 2T, the difference over the extra steps; the part inside the four FMU
    libraries, beside the sum of the four FMUs' set + doStep + get cycles of
-   docs/performance.md, "Fewer instructions in the step" (1131 + 1360 + 2009 + 2587 = 7087).
+   docs/performance.md, "Fewer instructions, second round" (1131 + 1360 + 2009 + 2587 = 7087).
 """
 
 from __future__ import annotations

@@ -14,14 +14,15 @@ use crate::H;
 /// The direct Rust calls of one model.
 pub struct BaselineSet<'a> {
     pub physics_name: &'static str,
-    /// `[physics step, Model::do_step]`.
+    /// `[physics step_outputs, Model::do_step]`, beside fmi2DoStep.
     pub step: Vec<Contender<'a>>,
-    /// `[physics step + outputs, Model::do_step + Model::update_outputs]`.
+    /// The same two, beside a master's cycle (set + fmi2DoStep + get).
     pub cycle: Vec<Contender<'a>>,
 }
 
-/// The physics step behind a call that is never inlined: the baseline pays one real call per
-/// step like the FMU does, and callgrind runs collect on `*_physics_step*`.
+/// The physics of one fmi2DoStep (the step and the outputs at its end, `Physics::step_outputs`,
+/// which `Model::do_step` calls) behind a call that is never inlined: the baseline pays one
+/// real call per step like the FMU does, and callgrind runs collect on `*_physics_step*`.
 #[inline(never)]
 fn bench_physics_step<P: Physics>(
     p: &P::Params,
@@ -30,27 +31,16 @@ fn bench_physics_step<P: Physics>(
     t: f64,
     h: f64,
 ) -> P::State {
-    P::step(p, x, u, t, h)
-        .unwrap_or_else(|e| panic!("{} physics step failed: {e}", P::info().model_identifier))
-}
-
-/// The physics outputs behind a call that is never inlined (`*_physics_outputs*`).
-#[inline(never)]
-fn bench_physics_outputs<P: Physics>(p: &P::Params, x: &P::State, u: &P::Inputs) -> P::Outputs {
-    P::outputs(p, x, u)
+    let (x, y) = P::step_outputs(p, x, u, t, h)
+        .unwrap_or_else(|e| panic!("{} physics step failed: {e}", P::info().model_identifier));
+    black_box(y);
+    x
 }
 
 #[inline(never)]
 fn model_do_step<M: Model>(m: &mut M, t: f64, h: f64) {
     if let Err(e) = m.do_step(t, h) {
         panic!("Model::do_step failed: {e}");
-    }
-}
-
-#[inline(never)]
-fn model_update_outputs<M: Model>(m: &mut M) {
-    if let Err(e) = m.update_outputs() {
-        panic!("Model::update_outputs failed: {e}");
     }
 }
 
@@ -89,15 +79,9 @@ fn fresh_model<M: Model>(inputs: &[Held]) -> M {
     m
 }
 
-/// `n` physics steps from `x0` at (p, u), `each` after every step; the last state.
+/// `n` physics steps from `x0` at (p, u); the last state.
 #[inline(always)]
-fn physics_run<P: Physics>(
-    p: &P::Params,
-    u: &P::Inputs,
-    x0: &P::State,
-    n: usize,
-    mut each: impl FnMut(&P::State),
-) -> P::State {
+fn physics_run<P: Physics>(p: &P::Params, u: &P::Inputs, x0: &P::State, n: usize) -> P::State {
     let mut x = x0.clone();
     for k in 0..n {
         x = bench_physics_step::<P>(
@@ -107,21 +91,16 @@ fn physics_run<P: Physics>(
             black_box(k as f64 * H),
             black_box(H),
         );
-        each(&x);
     }
     x
 }
 
-/// `n` `Model::do_step` calls of a fresh model, each followed by `update_outputs` if asked.
+/// `n` `Model::do_step` calls of a fresh model.
 #[inline(always)]
-fn model_run<M: Model>(inputs: &[Held], n: usize, outputs: bool) {
+fn model_run<M: Model>(inputs: &[Held], n: usize) {
     let mut m = fresh_model::<M>(inputs);
     for k in 0..n {
         model_do_step(&mut m, black_box(k as f64 * H), black_box(H));
-        if outputs {
-            model_update_outputs(&mut m);
-            black_box(&m);
-        }
     }
     black_box(&m);
 }
@@ -142,52 +121,38 @@ fn contender<'a>(
     }
 }
 
-/// The four contenders of model `P`. The physics ones start from the parameters, inputs and
-/// state of [`fresh_model`], so they run the very operating point the FMU runs; the model ones
-/// build their instance inside the timed sample (≈ 1 µs of ≈ 10 ms).
+/// The contenders of model `P`: the physics of a step and `Model::do_step`, beside fmi2DoStep
+/// (`step`) and beside a master's cycle, set + fmi2DoStep + get (`cycle`: the step computes the
+/// outputs a get then reads, so a cycle's physics is a step's). The physics ones start from the
+/// parameters, inputs and state of [`fresh_model`], so they run the very operating point the
+/// FMU runs; the model ones build their instance inside the timed sample (≈ 1 µs of ≈ 10 ms).
 pub fn baselines<'a, P: Physics>(
     inputs: &'a [Held],
     physics_name: &'static str,
 ) -> BaselineSet<'a> {
     let Bound { p, u, x: x0, .. } = fresh_model::<Bound<P>>(inputs);
-    let (p2, u2, x02) = (p.clone(), u.clone(), x0.clone());
-    let physics_step = contender(
-        format!("{physics_name} (the physics)"),
-        "physics-step",
-        "*_physics_step*",
-        move |n| {
-            black_box(physics_run::<P>(&p, &u, &x0, n, |_| {}));
-        },
-    );
-    let model_step = contender(
-        "Model::do_step (the layer's call into the model)".into(),
-        "model-step",
-        "*model_do_step*",
-        move |n| model_run::<Bound<P>>(inputs, n, false),
-    );
-    let physics_cycle = contender(
-        "physics step + outputs".into(),
-        "physics-cycle",
-        "*_physics_step*",
-        move |n| {
-            physics_run::<P>(&p2, &u2, &x02, n, |x| {
-                black_box(bench_physics_outputs::<P>(
-                    black_box(&p2),
-                    x,
-                    black_box(&u2),
-                ));
-            });
-        },
-    );
-    let model_cycle = contender(
-        "Model::do_step + Model::update_outputs".into(),
-        "model-cycle",
-        "*model_do_step*",
-        move |n| model_run::<Bound<P>>(inputs, n, true),
-    );
+    let pair = |physics_only: &'static str, model_only: &'static str| {
+        let (p, u, x0) = (p.clone(), u.clone(), x0.clone());
+        vec![
+            contender(
+                format!("{physics_name} (the physics)"),
+                physics_only,
+                "*_physics_step*",
+                move |n| {
+                    black_box(physics_run::<P>(&p, &u, &x0, n));
+                },
+            ),
+            contender(
+                "Model::do_step (the layer's call into the model)".into(),
+                model_only,
+                "*model_do_step*",
+                move |n| model_run::<Bound<P>>(inputs, n),
+            ),
+        ]
+    };
     BaselineSet {
         physics_name,
-        step: vec![physics_step, model_step],
-        cycle: vec![physics_cycle, model_cycle],
+        step: pair("physics-step", "model-step"),
+        cycle: pair("physics-cycle", "model-cycle"),
     }
 }

@@ -247,7 +247,7 @@ pub fn bench_fmu(entry: &Entry, lib_path: &Path, cfg: &Config) -> Result<Summary
         &mut only_calls,
         "physics-cycle",
     )
-    .print_paired("cycle / (physics step + outputs)");
+    .print_paired("cycle / physics step_outputs");
     if physics_name.is_none() {
         println!("  (no Rust baseline registered for {id}: add it to rust_baselines() in benches/fmi_abi/tables.rs)");
     }

@@ -79,13 +79,22 @@ pub const REALISTIC_INPUTS: &[(&str, &[(&str, Value)])] = &[
 /// The Rust baselines, by model identifier (one line per FMU).
 pub fn rust_baselines<'a>(id: &str, inputs: &'a [Held]) -> Option<BaselineSet<'a>> {
     match id {
-        "car" => Some(baselines::<CarPhysics>(inputs, "physics::car::step")),
+        "car" => Some(baselines::<CarPhysics>(
+            inputs,
+            "physics::car::step_outputs",
+        )),
         "trailer" => Some(baselines::<TrailerPhysics>(
             inputs,
             "physics::trailer::step",
         )),
-        "motor" => Some(baselines::<MotorPhysics>(inputs, "physics::motor::step")),
-        "hitch" => Some(baselines::<HitchPhysics>(inputs, "physics::hitch::step")),
+        "motor" => Some(baselines::<MotorPhysics>(
+            inputs,
+            "physics::motor::step_outputs",
+        )),
+        "hitch" => Some(baselines::<HitchPhysics>(
+            inputs,
+            "physics::hitch::step_outputs",
+        )),
         _ => None,
     }
 }

@@ -52,7 +52,7 @@ impl Work {
 ///     /// doc of the physics type
 ///     CarPhysics, Car = car::{CarParams, CarInputs, CarState, CarOutputs};
 ///     info: ModelInfo { … };
-///     fn step(p, x, u, _t, h) { car::step(p, x, u, h) }
+///     fn step_outputs(p, x, u, _t, h) { car::step_outputs(p, x, u, h) }
 ///     fn work(p, _x, _t, h) { Work::sub_steps("h_int", p.h_int, h) }
 /// }
 /// ```
@@ -60,8 +60,8 @@ impl Work {
 /// gives the zero-sized `CarPhysics` with its [`Physics`] (the parameters' `validate`, the
 /// state's `initial`, the module's `outputs`, the variable table declared with the
 /// parameters, the `ModelInfo`, and the functions as written, typed by the binding:
-/// `step(p, x, u, t, h)`, `work(p, x, t, h)` and, where a model has its own,
-/// `step_outputs(p, x, u, t, h)` after `step`) and `Car = Bound<CarPhysics>`, the FMU's model.
+/// `step_outputs(p, x, u, t, h)` and `work(p, x, t, h)`) and `Car = Bound<CarPhysics>`, the
+/// FMU's model.
 /// Every physics module has that shape (`physics/mod.rs`), so what differs between the FMUs
 /// is only what the call says.
 macro_rules! bind {
@@ -69,8 +69,7 @@ macro_rules! bind {
         $(#[$attr:meta])*
         $physics:ident, $model:ident = $module:ident::{$params:ident, $inputs:ident, $state:ident, $outputs:ident};
         info: $info:expr;
-        fn step($p:ident, $x:ident, $u:ident, $t:ident, $h:ident) $step:block
-        $(fn step_outputs($sp:ident, $sx:ident, $su:ident, $st:ident, $sh:ident) $step_outputs:block)?
+        fn step_outputs($p:ident, $x:ident, $u:ident, $t:ident, $h:ident) $step_outputs:block
         $(#[$work_attr:meta])*
         fn work($wp:ident, $wx:ident, $wt:ident, $wh:ident) $work:block
     ) => {
@@ -103,25 +102,16 @@ macro_rules! bind {
             fn initial(p: &$params) -> $state {
                 $state::initial(p)
             }
-            fn step(
+            fn outputs(p: &$params, x: &$state, u: &$inputs) -> $outputs {
+                $module::outputs(p, x, u)
+            }
+            fn step_outputs(
                 $p: &$params,
                 $x: &$state,
                 $u: &$inputs,
                 $t: f64,
                 $h: f64,
-            ) -> Result<$state, $crate::physics::NonFinite> $step
-            fn outputs(p: &$params, x: &$state, u: &$inputs) -> $outputs {
-                $module::outputs(p, x, u)
-            }
-            $(
-                fn step_outputs(
-                    $sp: &$params,
-                    $sx: &$state,
-                    $su: &$inputs,
-                    $st: f64,
-                    $sh: f64,
-                ) -> Result<($state, $outputs), $crate::physics::NonFinite> $step_outputs
-            )?
+            ) -> Result<($state, $outputs), $crate::physics::NonFinite> $step_outputs
             $(#[$work_attr])*
             fn work(
                 $wp: &$params,
@@ -145,28 +135,17 @@ pub trait Physics: Clone + std::fmt::Debug + Send + 'static {
     fn table() -> &'static Table<Bound<Self>>;
     fn validate(p: &Self::Params) -> Result<(), ParamError>;
     fn initial(p: &Self::Params) -> Self::State;
-    fn step(
-        p: &Self::Params,
-        x: &Self::State,
-        u: &Self::Inputs,
-        t: f64,
-        h: f64,
-    ) -> Result<Self::State, NonFinite>;
     fn outputs(p: &Self::Params, x: &Self::State, u: &Self::Inputs) -> Self::Outputs;
-    /// A step and the outputs at its end: the same numbers as [`Physics::step`] then
-    /// [`Physics::outputs`], which is the default. A model whose step already holds part of
-    /// its outputs' work overrides it (the motor's operating point).
+    /// A step from `t` by `h` and the outputs at its end: the same numbers as the module's
+    /// `step` then [`Physics::outputs`], with the work the two share done once (each module's
+    /// `step_outputs`, tested to the bit against the pair).
     fn step_outputs(
         p: &Self::Params,
         x: &Self::State,
         u: &Self::Inputs,
         t: f64,
         h: f64,
-    ) -> Result<(Self::State, Self::Outputs), NonFinite> {
-        let x = Self::step(p, x, u, t, h)?;
-        let y = Self::outputs(p, &x, u);
-        Ok((x, y))
-    }
+    ) -> Result<(Self::State, Self::Outputs), NonFinite>;
     /// The internal sub-steps a step from `t` by `h` would take at state `x` (`None`: a
     /// fixed amount of work, whatever `h`). The binding bounds it by [`MAX_SUBSTEPS`].
     fn work(p: &Self::Params, x: &Self::State, t: f64, h: f64) -> Option<Work>;

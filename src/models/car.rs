@@ -16,9 +16,6 @@ bind! {
         default_stop_time: 10.0,
         spec_sections: &["1", "8.2"],
     };
-    fn step(p, x, u, _t, h) {
-        car::step(p, x, u, h)
-    }
     fn step_outputs(p, x, u, _t, h) {
         car::step_outputs(p, x, u, h)
     }

@@ -16,9 +16,6 @@ bind! {
         default_stop_time: 10.0,
         spec_sections: &["4"],
     };
-    fn step(p, x, u, t, h) {
-        hitch::step(p, x, u, t, h)
-    }
     fn step_outputs(p, x, u, t, h) {
         hitch::step_outputs(p, x, u, t, h)
     }

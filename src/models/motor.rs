@@ -16,9 +16,6 @@ bind! {
         default_stop_time: 10.0,
         spec_sections: &["3"],
     };
-    fn step(p, x, u, _t, h) {
-        motor::step(p, x, u, h)
-    }
     fn step_outputs(p, x, u, _t, h) {
         motor::step_outputs(p, x, u, h)
     }

@@ -16,9 +16,6 @@ bind! {
         default_stop_time: 10.0,
         spec_sections: &["2", "1.1"],
     };
-    fn step(p, x, u, _t, h) {
-        trailer::step(p, x, u, h)
-    }
     fn step_outputs(p, x, u, _t, h) {
         trailer::step_outputs(p, x, u, h)
     }

@@ -29,29 +29,34 @@ static INFO: ModelInfo = ModelInfo {
     spec_sections: &[],
 };
 
-// SAFETY: the offsets of Growth's f64 fields a and y.
-static REALS: &[RealVar<Growth>] = unsafe {
-    &[
-        RealVar::new(
-            0,
-            "a",
-            Kind::Input,
-            "1/s",
-            "growth rate",
-            Opts::NONE,
-            std::mem::offset_of!(Growth, a),
-        ),
-        RealVar::new(
-            1,
-            "y",
-            Kind::Output,
-            "1",
-            "x",
-            Opts::NONE,
-            std::mem::offset_of!(Growth, y),
-        ),
-    ]
-};
+/// Growth's rows: the input `a` (with `a_opts`) at value reference 0, the output `y` at `y_vr`.
+const fn growth_rows(a_opts: Opts<f64>, y_vr: u32) -> [RealVar<Growth>; 2] {
+    // SAFETY: the offsets of Growth's f64 fields a and y.
+    unsafe {
+        [
+            RealVar::new(
+                0,
+                "a",
+                Kind::Input,
+                "1/s",
+                "growth rate",
+                a_opts,
+                std::mem::offset_of!(Growth, a),
+            ),
+            RealVar::new(
+                y_vr,
+                "y",
+                Kind::Output,
+                "1",
+                "x",
+                Opts::NONE,
+                std::mem::offset_of!(Growth, y),
+            ),
+        ]
+    }
+}
+
+static REALS: &[RealVar<Growth>] = &growth_rows(Opts::NONE, 1);
 static TABLE: Table<Growth> = Table::new(REALS, &[], &[]);
 
 impl Model for Growth {
@@ -199,33 +204,14 @@ fn serialised_states_of_another_model_are_refused() {
 }
 
 /// The rows of `TABLE` with a retired variable's hole at value reference 1.
-// SAFETY: as REALS.
-static HOLED_REALS: &[RealVar<Growth>] = unsafe {
-    &[
-        RealVar::new(
-            0,
-            "a",
-            Kind::Input,
-            "1/s",
-            "growth rate",
-            Opts {
-                min: Some(-10.0),
-                max: Some(10.0),
-                ..Opts::NONE
-            },
-            std::mem::offset_of!(Growth, a),
-        ),
-        RealVar::new(
-            2,
-            "y",
-            Kind::Output,
-            "1",
-            "x",
-            Opts::NONE,
-            std::mem::offset_of!(Growth, y),
-        ),
-    ]
-};
+static HOLED_REALS: &[RealVar<Growth>] = &growth_rows(
+    Opts {
+        min: Some(-10.0),
+        max: Some(10.0),
+        ..Opts::NONE
+    },
+    2,
+);
 static HOLED: Table<Growth> = Table::new(HOLED_REALS, &[], &[]);
 
 #[test]

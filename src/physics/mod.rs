@@ -3,8 +3,10 @@
 //! Every model follows one shape so that its variable table can bind it:
 //! `*Params` (Default = the design's defaults, `validate()`), `*Inputs`, `*State`
 //! (`initial(&params)`), `*Outputs`, a pure `step(&params, &state, &inputs, h)` that
-//! returns the next state or an error (the caller's state is untouched) and
-//! `outputs(&params, &state, &inputs)`.
+//! returns the next state or an error (the caller's state is untouched),
+//! `outputs(&params, &state, &inputs)`, and `step_outputs`, the two in one call with what they
+//! share computed once (the FMU's fmi2DoStep calls it; each model's tests hold it to the pair
+//! bit for bit).
 
 use std::fmt;
 
